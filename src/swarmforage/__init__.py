@@ -1,0 +1,26 @@
+"""swarmforage: a fast, faithful simulator and experiment toolkit for swarm foraging robots.
+
+The public API::
+
+    from swarmforage import SimConfig, simulate
+    result = simulate(SimConfig(), seed=7)
+    result.t_90
+"""
+
+from .config import ConfigError, SimConfig
+from .result import RunResult
+from .version import __version__
+
+__all__ = ["SimConfig", "ConfigError", "RunResult", "simulate", "__version__"]
+
+
+def __getattr__(name):  # lazy: importing the kernel compiles nothing until it is used
+    if name == "simulate":
+        from .simulate import simulate
+
+        return simulate
+    if name in ("record", "animate"):
+        from . import viz
+
+        return getattr(viz, name)
+    raise AttributeError(name)

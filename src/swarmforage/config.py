@@ -1,0 +1,537 @@
+"""Validated, frozen parameter objects for one simulation, with TOML in and out.
+
+One frozen dataclass per component (world, swarm, controller, comm, vision, run limits),
+each checked on construction; :class:`SimConfig` groups them. Values follow
+``SPEC.md``; the two profiles (``paper``, the default, and ``original``) differ only in
+the named switches of SPEC §9, each of which can be set on its own:
+
+=====================  ==================  ==========================
+switch                 paper               original
+=====================  ==================  ==========================
+comm.alpha             0.12 1/m            0.1039 1/m
+swarm.speed            0.6 m/s             0.605 m/s
+swarm.pause_before_turn 0 s                0.275 s
+controller.broadcast_rule  "paper"         "original"
+controller.escape_run  "every_bump"        "homing_or_abandon"
+comm.noise_form        "paper"             "original"
+controller.home_when_none_left  False      True
+vision.fov_wrap_bug    False               True
+=====================  ==================  ==========================
+
+The study's notations parse both ways: gains ``A4m100d-R1m10d`` (:func:`parse_gains`,
+:func:`format_gains`) and comm ``N100-Q40`` (:func:`parse_comm`, :func:`format_comm`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import re
+import tomllib
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+
+__all__ = [
+    "ConfigError",
+    "WorldConfig",
+    "SwarmConfig",
+    "ControllerConfig",
+    "CommConfig",
+    "VisionConfig",
+    "RunLimits",
+    "SimConfig",
+    "PROFILES",
+    "CONTROLLERS",
+    "parse_gains",
+    "format_gains",
+    "parse_comm",
+    "format_comm",
+    "profile_defaults",
+]
+
+
+class ConfigError(ValueError):
+    """A configuration value is invalid; the message names the field, the value and what is allowed."""
+
+    def __init__(self, field_name: str, value: Any, allowed: str):
+        self.field_name = field_name
+        self.value = value
+        self.allowed = allowed
+        super().__init__(f"{field_name} = {value!r}: {allowed}")
+
+
+PROFILES = ("paper", "original")
+CONTROLLERS = ("rw", "repatt", "alns")
+BROADCAST_RULES = ("paper", "original")
+ESCAPE_RUNS = ("every_bump", "homing_or_abandon")
+NOISE_FORMS = ("paper", "original")
+VISION_RATES_HZ = (40.0, 20.0, 10.0, 8.0, 5.0, 4.0, 2.0, 1.0)
+
+
+# --------------------------------------------------------------------------- checks
+def _check_number(name: str, value: Any, lo: float | None = None, hi: float | None = None,
+                  lo_open: bool = False, hi_open: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ConfigError(name, value, "must be a finite number")
+    if lo is not None and (value < lo or (lo_open and value == lo)):
+        raise ConfigError(name, value, _range_text(lo, hi, lo_open, hi_open))
+    if hi is not None and (value > hi or (hi_open and value == hi)):
+        raise ConfigError(name, value, _range_text(lo, hi, lo_open, hi_open))
+    return float(value)
+
+
+def _range_text(lo, hi, lo_open, hi_open) -> str:
+    if hi is None:
+        return f"must be {'>' if lo_open else '>='} {lo:g}"
+    if lo is None:
+        return f"must be {'<' if hi_open else '<='} {hi:g}"
+    return f"must be in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
+
+
+def _check_int(name: str, value: Any, lo: int | None = None, hi: int | None = None) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        if isinstance(value, float) and value.is_integer():
+            value = int(value)
+        else:
+            raise ConfigError(name, value, "must be an integer")
+    if lo is not None and value < lo:
+        raise ConfigError(name, value, f"must be an integer >= {lo}")
+    if hi is not None and value > hi:
+        raise ConfigError(name, value, f"must be an integer <= {hi}")
+    return int(value)
+
+
+def _check_choice(name: str, value: Any, choices: tuple) -> Any:
+    if value not in choices:
+        raise ConfigError(name, value, "must be one of " + ", ".join(map(str, choices)))
+    return value
+
+
+def _check_bool(name: str, value: Any) -> bool:
+    if not isinstance(value, bool):
+        raise ConfigError(name, value, "must be true or false")
+    return value
+
+
+def _set(obj, name, value):
+    object.__setattr__(obj, name, value)
+
+
+# --------------------------------------------------------------------------- notations
+_GAINS_RE = re.compile(r"^A(\d+(?:\.\d+)?)m(\d+(?:\.\d+)?)d-R(\d+(?:\.\d+)?)m(\d+(?:\.\d+)?)d$")
+_COMM_RE = re.compile(r"^N(\d+(?:\.\d+)?)-Q(\d+)$")
+
+
+def _num_text(x: float) -> str:
+    return str(int(x)) if float(x).is_integer() else repr(float(x))
+
+
+def parse_gains(text: str) -> tuple[float, float, float, float]:
+    """Parse the study's gain notation ``A{a_m}m{a_d}d-R{r_m}m{r_d}d`` into ``(a_m, a_d, r_m, r_d)``."""
+    m = _GAINS_RE.match(str(text).strip())
+    if not m:
+        raise ConfigError("gains", text, "must look like A4m100d-R1m10d (A{a_m}m{a_d}d-R{r_m}m{r_d}d, each >= 1)")
+    a_m, a_d, r_m, r_d = (float(g) for g in m.groups())
+    for name, v in (("a_m", a_m), ("a_d", a_d), ("r_m", r_m), ("r_d", r_d)):
+        if v < 1:
+            raise ConfigError(f"gains.{name}", v, "must be >= 1")
+    return a_m, a_d, r_m, r_d
+
+
+def format_gains(a_m: float, a_d: float, r_m: float, r_d: float) -> str:
+    """Inverse of :func:`parse_gains`."""
+    return f"A{_num_text(a_m)}m{_num_text(a_d)}d-R{_num_text(r_m)}m{_num_text(r_d)}d"
+
+
+def parse_comm(text: str) -> tuple[float, int]:
+    """Parse ``N{x%}-Q{y}`` into ``(noise_level, queue)``; ``N100-Q40`` -> ``(1.0, 40)``."""
+    m = _COMM_RE.match(str(text).strip())
+    if not m:
+        raise ConfigError("comm", text, "must look like N100-Q40 (N{noise %}-Q{queue size >= 1})")
+    noise = float(m.group(1)) / 100.0
+    queue = int(m.group(2))
+    if queue < 1:
+        raise ConfigError("comm.queue", queue, "must be an integer >= 1")
+    return noise, queue
+
+
+def format_comm(noise: float, queue: int) -> str:
+    """Inverse of :func:`parse_comm`."""
+    pct = round(noise * 100.0, 9)
+    return f"N{_num_text(pct)}-Q{int(queue)}"
+
+
+# --------------------------------------------------------------------------- components
+@dataclass(frozen=True)
+class WorldConfig:
+    """Arena and target layout.
+
+    Attributes
+    ----------
+    name : registry name (``One50m`` …) or ``"custom"``.
+    arena_side : L, m; walls at ±L/2.
+    targets : ``None`` to generate from the world's rule (SPEC §1) with ``layout_seed``,
+        or the explicit target coordinates ``((x, y), ...)`` in m (a loaded CSV).
+    starts : ``None`` for the ring formation of SPEC §1, or explicit poses
+        ``((x, y, yaw), ...)`` in m, m, rad (one per robot).
+    layout_seed : seed of the layout generator (the same for the 50 m and 100 m twins).
+    """
+
+    name: str = "One50m"
+    arena_side: float | None = None
+    targets: tuple[tuple[float, float], ...] | None = None
+    starts: tuple[tuple[float, float, float], ...] | None = None
+    layout_seed: int = 2018
+
+    def __post_init__(self):
+        from .worlds import WORLDS  # registry lives with the layout rules
+
+        if self.name != "custom" and self.name not in WORLDS:
+            raise ConfigError("world.name", self.name, "must be one of " + ", ".join(WORLDS) + " or custom")
+        if self.name == "custom" and self.targets is None:
+            raise ConfigError("world.targets", None, "a custom world needs explicit targets")
+        if self.arena_side is None:
+            side = WORLDS[self.name].arena_side if self.name in WORLDS else None
+            if side is None:
+                raise ConfigError("world.arena_side", None, "a custom world needs arena_side (m)")
+            _set(self, "arena_side", float(side))
+        _set(self, "arena_side", _check_number("world.arena_side", self.arena_side, 2.0, None, lo_open=False))
+        _check_int("world.layout_seed", self.layout_seed, 0)
+        if self.targets is not None:
+            pts = tuple((float(x), float(y)) for x, y in self.targets)
+            if len(pts) == 0:
+                raise ConfigError("world.targets", "[]", "must hold at least one target")
+            half = self.arena_side / 2
+            for k, (x, y) in enumerate(pts):
+                if not (math.isfinite(x) and math.isfinite(y)) or abs(x) > half or abs(y) > half:
+                    raise ConfigError(f"world.targets[{k}]", (x, y), f"must be finite and inside the arena [-{half:g}, {half:g}]^2")
+            _set(self, "targets", pts)
+        if self.starts is not None:
+            poses = tuple((float(x), float(y), float(h)) for x, y, h in self.starts)
+            _set(self, "starts", poses)
+
+
+@dataclass(frozen=True)
+class SwarmConfig:
+    """Robots: count, capacity, body and motion (SPEC §1–2)."""
+
+    n_robots: int = 36
+    capacity: int = 5
+    radius: float = 0.25  # m
+    speed: float = 0.6  # m/s (paper); original 0.605
+    turn_rate: float = 1.51  # rad/s, in-place turns
+    turn_threshold: float = 0.09  # rad; larger heading changes are turns in place
+    pause_before_turn: float = 0.0  # s; original 0.275 (11 steps)
+
+    def __post_init__(self):
+        _set(self, "n_robots", _check_int("swarm.n_robots", self.n_robots, 1, 10_000))
+        _set(self, "capacity", _check_int("swarm.capacity", self.capacity, 1))
+        _set(self, "radius", _check_number("swarm.radius", self.radius, 0.0, 5.0, lo_open=True))
+        _set(self, "speed", _check_number("swarm.speed", self.speed, 0.0, 100.0, lo_open=True))
+        _set(self, "turn_rate", _check_number("swarm.turn_rate", self.turn_rate, 0.0, 1000.0, lo_open=True))
+        _set(self, "turn_threshold", _check_number("swarm.turn_threshold", self.turn_threshold, 0.0, math.pi))
+        _set(self, "pause_before_turn", _check_number("swarm.pause_before_turn", self.pause_before_turn, 0.0, 60.0))
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Algorithm 1 of the study (SPEC §5): RepAtt, Random Walk (all gains 1) or route following.
+
+    ``P_t = min(1, P_b · G_r · G_a)`` with ``G_r ∈ {r_m, 1, 1/r_d}``, ``G_a ∈ {1/a_d, 1, a_m}``.
+    """
+
+    kind: str = "repatt"
+    a_m: float = 4.0
+    a_d: float = 100.0
+    r_m: float = 1.0
+    r_d: float = 10.0
+    base_tumble: float = 0.0025  # P_b per 25 ms step
+    tumble_mean_deg: float = 180.0
+    tumble_std_deg: float = 90.0
+    pick_time: float = 5.0  # s
+    escape_min: float = 0.0  # m, straight run after a bump ~ U[escape_min, escape_max]
+    escape_max: float = 1.0  # m
+    escape_run: str = "every_bump"
+    abandon_prob: float = 0.5
+    broadcast_rule: str = "paper"
+    home_when_none_left: bool = False
+    plan_targets: int | None = None  # alns: targets the plan collects (None = the stopping count)
+    plan_iterations: int = 25_000  # alns: ALNS iterations
+    plan_seed: int = 0  # alns: the planner's own seed (plans are cached per world, robots, k, seed)
+
+    def __post_init__(self):
+        _check_choice("controller.kind", self.kind, CONTROLLERS)
+        if self.plan_targets is not None:
+            _set(self, "plan_targets", _check_int("controller.plan_targets", self.plan_targets, 1))
+        _set(self, "plan_iterations", _check_int("controller.plan_iterations", self.plan_iterations, 0))
+        _set(self, "plan_seed", _check_int("controller.plan_seed", self.plan_seed, 0))
+        for name in ("a_m", "a_d", "r_m", "r_d"):
+            _set(self, name, _check_number(f"controller.{name}", getattr(self, name), 1.0, 1e12))
+        _set(self, "base_tumble", _check_number("controller.base_tumble", self.base_tumble, 0.0, 1.0))
+        _set(self, "tumble_mean_deg", _check_number("controller.tumble_mean_deg", self.tumble_mean_deg, -360.0, 360.0))
+        _set(self, "tumble_std_deg", _check_number("controller.tumble_std_deg", self.tumble_std_deg, 0.0, 3600.0))
+        _set(self, "pick_time", _check_number("controller.pick_time", self.pick_time, 0.0, 3600.0))
+        _set(self, "escape_min", _check_number("controller.escape_min", self.escape_min, 0.0, 100.0))
+        _set(self, "escape_max", _check_number("controller.escape_max", self.escape_max, self.escape_min, 100.0))
+        _check_choice("controller.escape_run", self.escape_run, ESCAPE_RUNS)
+        _set(self, "abandon_prob", _check_number("controller.abandon_prob", self.abandon_prob, 0.0, 1.0))
+        _check_choice("controller.broadcast_rule", self.broadcast_rule, BROADCAST_RULES)
+        _check_bool("controller.home_when_none_left", self.home_when_none_left)
+
+    @property
+    def gains(self) -> str:
+        """The gains in the study's notation, e.g. ``A4m100d-R1m10d``."""
+        return format_gains(self.a_m, self.a_d, self.r_m, self.r_d)
+
+    @property
+    def effective_gains(self) -> tuple[float, float, float, float]:
+        """Gains the kernel uses: all 1 for Random Walk (SPEC §5)."""
+        if self.kind == "rw":
+            return (1.0, 1.0, 1.0, 1.0)
+        return (self.a_m, self.a_d, self.r_m, self.r_d)
+
+
+@dataclass(frozen=True)
+class CommConfig:
+    """Sound model (SPEC §4): ``A = A0·exp(−α·d) + Ae`` per source, noise level x, average filter of size y."""
+
+    noise: float = 1.0  # x: 0 = N0, 1 = N100
+    queue: int = 40  # y
+    A0: float = 299.18
+    Ae: float = 48.18
+    alpha: float = 0.12  # 1/m (paper); original 0.1039
+    noise_rel_std: float = 0.06  # paper: ε ~ N(0, (noise_rel_std·x)²)
+    noise_form: str = "paper"
+    orig_noise_mean: float = 0.0583  # original: s ~ N(orig_noise_mean·x, orig_noise_std·x)
+    orig_noise_std: float = 0.005
+
+    def __post_init__(self):
+        _set(self, "noise", _check_number("comm.noise", self.noise, 0.0, 100.0))
+        _set(self, "queue", _check_int("comm.queue", self.queue, 1, 1_000_000))
+        _set(self, "A0", _check_number("comm.A0", self.A0, 0.0))
+        _set(self, "Ae", _check_number("comm.Ae", self.Ae, 0.0))
+        _set(self, "alpha", _check_number("comm.alpha", self.alpha, 0.0))
+        _set(self, "noise_rel_std", _check_number("comm.noise_rel_std", self.noise_rel_std, 0.0))
+        _check_choice("comm.noise_form", self.noise_form, NOISE_FORMS)
+        _set(self, "orig_noise_mean", _check_number("comm.orig_noise_mean", self.orig_noise_mean, 0.0))
+        _set(self, "orig_noise_std", _check_number("comm.orig_noise_std", self.orig_noise_std, 0.0))
+
+    @property
+    def notation(self) -> str:
+        """``N{x%}-Q{y}``, e.g. ``N100-Q40``."""
+        return format_comm(self.noise, self.queue)
+
+
+@dataclass(frozen=True)
+class VisionConfig:
+    """Two-state Markov detector per (robot, target) (SPEC §3).
+
+    Long-run detection probability ``P_s = P_u2s / (P_u2s + 1 − P_s2s)``.
+    """
+
+    p_s2s: float = 1.0
+    p_u2s: float = 1.0
+    rate_hz: float = 40.0  # vision updates per second (40 = every step)
+    range_m: float = 3.0
+    fov_deg: float = 360.0
+    fov_wrap_bug: bool = False
+    preset: str | None = None  # informational: the detector preset the numbers came from
+
+    def __post_init__(self):
+        _set(self, "p_s2s", _check_number("vision.p_s2s", self.p_s2s, 0.0, 1.0))
+        _set(self, "p_u2s", _check_number("vision.p_u2s", self.p_u2s, 0.0, 1.0))
+        rate = _check_number("vision.rate_hz", self.rate_hz, 0.0, None, lo_open=True)
+        if rate not in VISION_RATES_HZ:
+            raise ConfigError("vision.rate_hz", self.rate_hz,
+                              "must divide the 40 Hz step rate: one of " + ", ".join(f"{r:g}" for r in VISION_RATES_HZ))
+        _set(self, "rate_hz", rate)
+        _set(self, "range_m", _check_number("vision.range_m", self.range_m, 0.0, 1000.0, lo_open=True))
+        _set(self, "fov_deg", _check_number("vision.fov_deg", self.fov_deg, 0.0, 360.0, lo_open=True))
+        _check_bool("vision.fov_wrap_bug", self.fov_wrap_bug)
+
+    @property
+    def p_s(self) -> float:
+        """Stationary detection probability of the chain."""
+        den = self.p_u2s + 1.0 - self.p_s2s
+        return 1.0 if den == 0 else self.p_u2s / den
+
+
+@dataclass(frozen=True)
+class RunLimits:
+    """Time step, stopping rule and time limit (SPEC §6)."""
+
+    dt: float = 0.025  # s
+    max_time: float = 36_000.0  # s of simulated time; reaching it marks the run censored
+    stop_fraction: float = 0.9  # run ends when ceil(stop_fraction · T) targets are picked
+
+    def __post_init__(self):
+        _set(self, "dt", _check_number("run.dt", self.dt, 0.0, 1.0, lo_open=True))
+        _set(self, "max_time", _check_number("run.max_time", self.max_time, 0.0, 1e9, lo_open=True))
+        _set(self, "stop_fraction", _check_number("run.stop_fraction", self.stop_fraction, 0.0, 1.0, lo_open=True))
+
+
+# --------------------------------------------------------------------------- the whole
+_SECTIONS = {
+    "world": WorldConfig,
+    "swarm": SwarmConfig,
+    "controller": ControllerConfig,
+    "comm": CommConfig,
+    "vision": VisionConfig,
+    "run": RunLimits,
+}
+
+
+def profile_defaults(profile: str) -> dict[str, dict[str, Any]]:
+    """The §9 switches of a profile, as ``{section: {field: value}}``."""
+    _check_choice("profile", profile, PROFILES)
+    if profile == "paper":
+        return {
+            "comm": {"alpha": 0.12, "noise_form": "paper"},
+            "swarm": {"speed": 0.6, "pause_before_turn": 0.0},
+            "controller": {"broadcast_rule": "paper", "escape_run": "every_bump", "home_when_none_left": False},
+            "vision": {"fov_wrap_bug": False},
+        }
+    return {
+        "comm": {"alpha": 0.1039, "noise_form": "original"},
+        "swarm": {"speed": 0.605, "pause_before_turn": 0.275},
+        "controller": {"broadcast_rule": "original", "escape_run": "homing_or_abandon", "home_when_none_left": True},
+        "vision": {"fov_wrap_bug": True},
+    }
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Everything one simulation needs besides its seed."""
+
+    world: WorldConfig = field(default_factory=WorldConfig)
+    swarm: SwarmConfig = field(default_factory=SwarmConfig)
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    comm: CommConfig = field(default_factory=CommConfig)
+    vision: VisionConfig = field(default_factory=VisionConfig)
+    run: RunLimits = field(default_factory=RunLimits)
+    profile: str = "paper"  # informational: which profile the switches started from
+
+    def __post_init__(self):
+        _check_choice("profile", self.profile, PROFILES)
+        for name, cls in _SECTIONS.items():
+            if not isinstance(getattr(self, name), cls):
+                raise ConfigError(name, type(getattr(self, name)).__name__, f"must be a {cls.__name__}")
+        if self.world.starts is not None and len(self.world.starts) != self.swarm.n_robots:
+            raise ConfigError("world.starts", f"{len(self.world.starts)} poses",
+                              f"must hold one pose per robot (swarm.n_robots = {self.swarm.n_robots})")
+
+    # -- construction -------------------------------------------------------------
+    @classmethod
+    def from_profile(cls, profile: str = "paper", **sections: dict[str, Any]) -> "SimConfig":
+        """Build a config from a profile's switches plus per-section overrides.
+
+        ``SimConfig.from_profile("original", comm={"noise": 0}, swarm={"n_robots": 9})``
+        """
+        merged: dict[str, Any] = {"profile": profile}
+        base = profile_defaults(profile)
+        for name in _SECTIONS:
+            merged[name] = {**base.get(name, {}), **(sections.pop(name, None) or {})}
+        if sections:
+            raise ConfigError("config", sorted(sections), "unknown sections; allowed: " + ", ".join(_SECTIONS))
+        return cls.from_dict(merged)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> "SimConfig":
+        """Inverse of :meth:`to_dict`; unknown sections or fields are errors, missing ones take defaults.
+
+        A ``profile`` key supplies the §9 switches before the sections' own values.
+        """
+        if not isinstance(data, dict):
+            raise ConfigError("config", type(data).__name__, "must be a table of sections")
+        data = dict(data)
+        profile = data.pop("profile", "paper")
+        base = profile_defaults(profile)
+        unknown = set(data) - set(_SECTIONS)
+        if unknown:
+            raise ConfigError("config", sorted(unknown)[0], "unknown section; allowed: profile, " + ", ".join(_SECTIONS))
+        built = {}
+        for name, klass in _SECTIONS.items():
+            values = {**base.get(name, {}), **(data.get(name) or {})}
+            allowed = {f.name for f in fields(klass)}
+            for key in values:
+                if key not in allowed:
+                    raise ConfigError(f"{name}.{key}", values[key], "unknown field; allowed: " + ", ".join(sorted(allowed)))
+            if name == "world":
+                for key in ("targets", "starts"):
+                    if values.get(key) is not None:
+                        values[key] = tuple(tuple(p) for p in values[key])
+            try:
+                built[name] = klass(**values)
+            except TypeError as exc:  # wrong value types that the checks could not name
+                raise ConfigError(name, values, str(exc)) from None
+        return cls(profile=profile, **built)
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> "SimConfig":
+        """Read a config written by :meth:`to_toml` (or by hand)."""
+        p = Path(path)
+        try:
+            text = p.read_text()
+        except OSError as exc:
+            raise ConfigError("config file", str(path), f"must be a readable TOML file ({exc.strerror})") from None
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise ConfigError("config file", str(path), f"must be valid TOML ({exc})") from None
+        return cls.from_dict(data)
+
+    # -- output -------------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        """Plain nested dict (JSON/TOML-ready); ``None`` values are left out."""
+        out: dict[str, Any] = {"profile": self.profile}
+        for name in _SECTIONS:
+            sec = {}
+            for f in fields(getattr(self, name)):
+                v = getattr(getattr(self, name), f.name)
+                if v is None:
+                    continue
+                if isinstance(v, tuple):
+                    v = [list(p) for p in v]
+                sec[f.name] = v
+            out[name] = sec
+        return out
+
+    def to_toml(self) -> str:
+        return tomli_w.dumps(self.to_dict())
+
+    def to_json(self) -> str:
+        """Canonical JSON (sorted keys, no spaces): the basis of :meth:`key`."""
+        return json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
+
+    def key(self) -> str:
+        """SHA-256 of the canonical JSON: equal configs have equal keys."""
+        return hashlib.sha256(self.to_json().encode()).hexdigest()
+
+    def replace(self, **sections: dict[str, Any]) -> "SimConfig":
+        """A copy with some fields changed: ``cfg.replace(comm={"noise": 0})`` (validated again)."""
+        data = self.to_dict()
+        for name, values in sections.items():
+            if name == "profile":
+                data["profile"] = values
+                continue
+            if name not in _SECTIONS:
+                raise ConfigError("config", name, "unknown section; allowed: " + ", ".join(_SECTIONS))
+            data[name] = {**data[name], **values}
+        # keep explicit values (including switches) rather than re-applying a profile's
+        profile = data.pop("profile")
+        built = {n: _SECTIONS[n](**{k: (tuple(tuple(p) for p in v) if k in ("targets", "starts") else v)
+                                     for k, v in data[n].items()}) for n in _SECTIONS}
+        return SimConfig(profile=profile, **built)
+
+    # -- convenient views ---------------------------------------------------------
+    @property
+    def label(self) -> str:
+        """Short human label: ``rw``, or ``repatt A4m100d-R1m10d N100-Q40``."""
+        if self.controller.kind == "repatt":
+            return f"repatt {self.controller.gains} {self.comm.notation}"
+        return self.controller.kind

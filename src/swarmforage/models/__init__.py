@@ -1,0 +1,1 @@
+"""Noise models: sound (``comm``) and the object detector (``vision``)."""

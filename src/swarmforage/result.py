@@ -1,0 +1,93 @@
+"""The record of one finished simulation (SPEC §6)."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .config import SimConfig
+
+__all__ = ["RunResult", "STATE_NAMES", "SIGNAL_NAMES"]
+
+#: Columns of ``RunResult.time_in_state`` (and the state codes 0..4 of a recording).
+STATE_NAMES = ("searching", "acquiring", "homing", "avoiding", "picking")
+#: Columns of ``RunResult.broadcast_time``; recordings code silence 0, repulsion 1, attraction 2.
+SIGNAL_NAMES = ("repulsion", "attraction")
+
+
+@dataclass(frozen=True, eq=False)
+class RunResult:
+    """Outcome of ``simulate(config, seed)``.
+
+    Times are simulated seconds. ``pick_times[k]`` is when target ``k`` was grabbed (NaN if
+    never); ``t_90`` is the time of the ``ceil(0.9·T)``-th pick (``None`` if the run ended
+    before it, which is then ``censored``).
+    """
+
+    t_90: float | None
+    t_end: float  # s, simulated time when the run stopped
+    censored: bool
+    picked: int
+    delivered: int
+    pick_times: np.ndarray  # (T,) s, NaN = not picked
+    picked_by: np.ndarray  # (T,) robot index, -1 = not picked
+    robot_distance: np.ndarray  # (n,) m driven
+    robot_picks: np.ndarray  # (n,) targets grabbed
+    time_in_state: np.ndarray  # (n, 5) s, columns STATE_NAMES
+    broadcast_time: np.ndarray  # (n, 2) s, columns SIGNAL_NAMES
+    steps: int
+    seed: int
+    config: SimConfig
+    version: str
+    recording: Any = field(default=None, repr=False)  # swarmforage.recording.Recording or None
+
+    def time_to_pick(self, count: int) -> float | None:
+        """Time (s) of the ``count``-th pick, or ``None`` if fewer were picked."""
+        t = np.sort(self.pick_times[np.isfinite(self.pick_times)])
+        return float(t[count - 1]) if 0 < count <= len(t) else None
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict (NaN pick times become ``null``); the recording is not included."""
+        def flist(a):
+            return [None if not math.isfinite(x) else float(x) for x in np.asarray(a, dtype=float).ravel()]
+
+        return {
+            "t_90": self.t_90,
+            "t_end": self.t_end,
+            "censored": self.censored,
+            "picked": self.picked,
+            "delivered": self.delivered,
+            "pick_times": flist(self.pick_times),
+            "picked_by": [int(x) for x in self.picked_by],
+            "robot_distance": flist(self.robot_distance),
+            "robot_picks": [int(x) for x in self.robot_picks],
+            "time_in_state": {name: flist(self.time_in_state[:, k]) for k, name in enumerate(STATE_NAMES)},
+            "broadcast_time": {name: flist(self.broadcast_time[:, k]) for k, name in enumerate(SIGNAL_NAMES)},
+            "steps": self.steps,
+            "seed": self.seed,
+            "version": self.version,
+            "config": self.config.to_dict(),
+        }
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "RunResult":
+        """Inverse of :meth:`to_dict`."""
+        def farr(v):
+            return np.array([np.nan if x is None else x for x in v], dtype=float)
+
+        tis = np.column_stack([farr(d["time_in_state"][name]) for name in STATE_NAMES])
+        bt = np.column_stack([farr(d["broadcast_time"][name]) for name in SIGNAL_NAMES])
+        return cls(
+            t_90=d["t_90"], t_end=d["t_end"], censored=d["censored"], picked=d["picked"],
+            delivered=d["delivered"], pick_times=farr(d["pick_times"]),
+            picked_by=np.array(d["picked_by"], dtype=np.int64), robot_distance=farr(d["robot_distance"]),
+            robot_picks=np.array(d["robot_picks"], dtype=np.int64), time_in_state=tis, broadcast_time=bt,
+            steps=d["steps"], seed=d["seed"], config=SimConfig.from_dict(d["config"]), version=d["version"],
+        )
