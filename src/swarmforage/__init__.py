@@ -9,16 +9,13 @@ The public API::
 
 from .config import ConfigError, SimConfig
 from .result import RunResult
+from .simulation import simulate
 from .version import __version__
 
 __all__ = ["SimConfig", "ConfigError", "RunResult", "simulate", "__version__"]
 
 
-def __getattr__(name):  # lazy: importing the kernel compiles nothing until it is used
-    if name == "simulate":
-        from .simulate import simulate
-
-        return simulate
+def __getattr__(name):  # lazy: the viewers import matplotlib
     if name in ("record", "animate"):
         from . import viz
 

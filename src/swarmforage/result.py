@@ -14,7 +14,7 @@ from .config import SimConfig
 __all__ = ["RunResult", "STATE_NAMES", "SIGNAL_NAMES"]
 
 #: Columns of ``RunResult.time_in_state`` (and the state codes 0..4 of a recording).
-STATE_NAMES = ("searching", "acquiring", "homing", "avoiding", "picking")
+STATE_NAMES = ("searching", "acquiring", "homing", "avoiding", "picking", "parked")
 #: Columns of ``RunResult.broadcast_time``; recordings code silence 0, repulsion 1, attraction 2.
 SIGNAL_NAMES = ("repulsion", "attraction")
 
@@ -37,7 +37,7 @@ class RunResult:
     picked_by: np.ndarray  # (T,) robot index, -1 = not picked
     robot_distance: np.ndarray  # (n,) m driven
     robot_picks: np.ndarray  # (n,) targets grabbed
-    time_in_state: np.ndarray  # (n, 5) s, columns STATE_NAMES
+    time_in_state: np.ndarray  # (n, 6) s, columns STATE_NAMES
     broadcast_time: np.ndarray  # (n, 2) s, columns SIGNAL_NAMES
     steps: int
     seed: int

@@ -17,7 +17,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["DetectorPreset", "PRESETS", "stationary_p_s", "get_preset", "register_preset"]
+from numba import njit
+
+from ..engine import rng
+
+__all__ = ["DetectorPreset", "PRESETS", "stationary_p_s", "chain_next", "get_preset", "register_preset"]
 
 
 @dataclass(frozen=True)
@@ -39,6 +43,21 @@ def stationary_p_s(p_s2s: float, p_u2s: float) -> float:
     """``P_s = P_u2s / (P_u2s + 1 − P_s2s)``; 1 for the degenerate always-seen chain (denominator 0)."""
     den = p_u2s + 1.0 - p_s2s
     return 1.0 if den == 0.0 else p_u2s / den
+
+
+@njit(cache=True)
+def chain_next(was_seen, k_robot, target, p_s2s, p_u2s):
+    """Next state of the (robot, target) chain for a target in view at a vision update.
+
+    Seen with probability ``P_s2s`` if ``was_seen`` else ``P_u2s``, using the draw
+    ``rng.uniform(k_robot, VISION, target)``; probabilities 0 and 1 are exact (no draw made).
+    """
+    p = p_s2s if was_seen else p_u2s
+    if p >= 1.0:
+        return True
+    if p <= 0.0:
+        return False
+    return rng.uniform(k_robot, rng.VISION, target) < p
 
 
 _SRC = "elcymon/track-detections@177abd84 TPandFN_probability_means_nafilter_0.csv"

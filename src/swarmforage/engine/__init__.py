@@ -1,0 +1,1 @@
+"""The compiled kernel: state arrays, parameters, one step, run until done. Nothing else."""

@@ -1,0 +1,299 @@
+"""One simulation step and the run loop, compiled with numba.
+
+Per step (SPEC §3–5), in this order:
+
+0. vision update of every robot, if the step is a vision step (every ``vis_every`` steps);
+1. every robot decides what it broadcasts (from its mode and ``found``);
+2. every robot hears the others and adds one sample to its average filter;
+3. robots act one after another in index order (Algorithm 1: avoid, home, acquire,
+   search), each move tested for collisions against the current positions of the others.
+
+Every random draw is a counter-based function of (seed, step, robot, purpose, index)
+(:mod:`.rng`), so the result depends on the seed alone.
+
+Performance note: numba passes each array argument with reference counting, so the
+per-robot hot path (:func:`act_all`) keeps its state updates in one loop body and calls
+only helpers with scalar arguments or a couple of arrays; rare events (a bump, a grab) have
+their own functions.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from ..controllers.avoidance import avoidance_turn
+from ..controllers.repatt import (ACQUIRE, AVOID, HOME, PARKED, PICK, SEARCH, broadcast_signal,
+                                  tumble_probability)
+from ..models.comm import filter_sample, sound_sums, term_variance_original
+from . import rng
+from .motion import blocking_obstacle, clamp_turn, wrap
+from .perception import update_vision
+
+RW, REPATT, ALNS = 0, 1, 2
+NEST_STOP = -1  # route entry: go to the nest
+ROUTE_END = -2  # route entry: plan finished
+
+
+@njit(cache=True)
+def begin_avoidance(i, rel, kr, st, pr):
+    """An obstacle touched robot ``i``'s front half at relative bearing ``rel`` (SPEC §5.1).
+
+    Paper (``escape_every_bump``): turn (:func:`avoidance_turn`), then a straight run of
+    U[escape_min, escape_max] m. Original: the run only when homing or when an acquiring
+    robot abandons its target (probability ``abandon_p``); otherwise an acquiring robot
+    ignores the bump and a searching one only turns.
+    """
+    m = st.mode[i]
+    origin = st.avoid_from[i] if m == AVOID else m
+    full = True
+    if not pr.escape_every_bump:
+        if origin == ACQUIRE and pr.kind != ALNS:
+            if rng.uniform(kr, rng.AVOID, 3) >= pr.abandon_p:
+                return
+        elif origin == SEARCH:
+            full = False
+    turn = avoidance_turn(rel, rng.uniform(kr, rng.AVOID, 0), rng.uniform(kr, rng.AVOID, 1))
+    st.mode[i] = AVOID
+    st.avoid_from[i] = origin
+    st.aiming[i] = False
+    st.turn_left[i] = turn
+    if pr.pause_steps > 0:
+        st.pause_left[i] = pr.pause_steps
+    st.run_left[i] = pr.escape_min + (pr.escape_max - pr.escape_min) * rng.uniform(kr, rng.AVOID, 2) if full else 0.0
+
+
+@njit(cache=True)
+def grab(i, t, k, st, pr):
+    """Robot ``i`` picks target ``t`` in step ``k``: the target leaves the arena and counts at ``(k+1)·dt``."""
+    st.picked[t] = 1
+    st.pick_time[t] = (k + 1) * pr.dt
+    st.picked_by[t] = i
+    st.counters[1] += 1
+    st.carried[i] += 1
+    st.picks[i] += 1
+    if st.seen[i, t] != 0:  # it knows it took it
+        st.seen[i, t] = 0
+        c = st.seen_cnt[i]
+        for q in range(c):
+            if st.seen_list[i, q] == t:
+                st.seen_list[i, q] = st.seen_list[i, c - 1]
+                break
+        st.seen_cnt[i] = c - 1
+    st.mode[i] = PICK
+    st.pick_left[i] = pr.pick_steps
+    st.aiming[i] = False
+
+
+@njit(cache=True)
+def nearest_seen(i, xy, targets, seen_list, seen_cnt):
+    """Index of the nearest target in robot ``i``'s seen set."""
+    best = 1e300
+    tb = -1
+    x = xy[0, i]
+    y = xy[1, i]
+    for q in range(seen_cnt[i]):
+        t = seen_list[i, q]
+        dx = targets[t, 0] - x
+        dy = targets[t, 1] - y
+        d2 = dx * dx + dy * dy
+        if d2 < best:
+            best = d2
+            tb = t
+    return tb
+
+
+@njit(cache=True)
+def act_all(k, k_step, st, pr):
+    """Decision and motion of every robot for step ``k`` (Algorithm 1), in index order."""
+    xy = st.xy
+    heading = st.heading
+    mode = st.mode
+    n = pr.n
+    L = pr.routes.shape[1]
+    for i in range(n):
+        m = mode[i]
+        st.tis[i, m] += 1
+        if m == PARKED:
+            continue
+        if m == PICK:  # standing still for the pick time
+            st.pick_left[i] -= 1
+            if st.pick_left[i] <= 0:
+                mode[i] = SEARCH  # resumes from the next step
+            continue
+        if st.pause_left[i] > 0:  # original profile: stop before an in-place turn
+            st.pause_left[i] -= 1
+            continue
+        if st.turn_left[i] != 0.0:  # committed in-place turn (tumble, avoidance, after delivery)
+            r = clamp_turn(st.turn_left[i], pr.turn_step)
+            heading[i] = wrap(heading[i] + r)
+            st.turn_left[i] -= r
+            if abs(st.turn_left[i]) < 1e-12:
+                st.turn_left[i] = 0.0
+            continue
+        kr = rng.robot_key(k_step, i)
+        goal = -3  # -3: drive straight; -1: the nest; t >= 0: target t
+        if m == AVOID and st.run_left[i] > 0.0:
+            goal = -4  # escape run: straight, counts down
+        else:
+            if m == AVOID:
+                m = SEARCH
+                mode[i] = SEARCH
+            if pr.kind == ALNS:
+                # route following: the next waypoint of the plan, then park
+                while True:
+                    w = pr.routes[i, st.route_pos[i]] if st.route_pos[i] < L else ROUTE_END
+                    if w == ROUTE_END:
+                        mode[i] = PARKED
+                        st.ghost[i] = 1e30
+                        break
+                    if w == NEST_STOP:
+                        x = xy[0, i]
+                        y = xy[1, i]
+                        if x * x + y * y <= pr.home_radius * pr.home_radius:
+                            st.counters[2] += st.carried[i]
+                            st.carried[i] = 0
+                            st.route_pos[i] += 1
+                            continue
+                        mode[i] = HOME
+                        goal = -1
+                        break
+                    if st.picked[w] != 0:  # taken already (never in a valid plan)
+                        st.route_pos[i] += 1
+                        continue
+                    mode[i] = ACQUIRE
+                    goal = w
+                    break
+                if mode[i] == PARKED:
+                    continue
+            else:
+                # 2. homing when full (original: also when partly loaded and no target is left)
+                if m != HOME and (st.carried[i] >= pr.capacity or (
+                        pr.home_none_left and st.carried[i] > 0 and st.counters[1] == pr.T)):
+                    m = HOME
+                if m == HOME:
+                    x = xy[0, i]
+                    y = xy[1, i]
+                    if x * x + y * y <= pr.home_radius * pr.home_radius:
+                        st.counters[2] += st.carried[i]  # drop everything, turn 180°, search again
+                        st.carried[i] = 0
+                        mode[i] = SEARCH
+                        st.aiming[i] = False
+                        st.turn_left[i] = math.pi
+                        if pr.pause_steps > 0:
+                            st.pause_left[i] = pr.pause_steps
+                        continue
+                    mode[i] = HOME
+                    goal = -1
+                elif st.seen_cnt[i] > 0:  # 4. acquiring: the nearest seen target
+                    mode[i] = ACQUIRE
+                    goal = nearest_seen(i, xy, pr.targets, st.seen_list, st.seen_cnt)
+                else:  # 3 + 5. searching: tumble with P_t, else drive straight
+                    mode[i] = SEARCH
+                    st.aiming[i] = False
+                    p_t = pr.p_b
+                    if pr.use_sound:
+                        p_t = tumble_probability(pr.p_b, st.dI[0, i], st.dI[1, i], st.cnt[0, i] > 0,
+                                                 st.cnt[1, i] > 0, pr.a_m, pr.a_d, pr.r_m, pr.r_d)
+                    st.p_t[i] = p_t
+                    if rng.uniform(kr, rng.TUMBLE, 0) < p_t:
+                        delta = wrap(pr.tumble_mu + pr.tumble_sigma * rng.normal(kr, rng.TUMBLE, 1))
+                        if abs(delta) > pr.turn_threshold:
+                            st.turn_left[i] = delta
+                            if pr.pause_steps > 0:
+                                st.pause_left[i] = pr.pause_steps
+                            continue
+                        heading[i] = wrap(heading[i] + delta)
+        if goal >= -1:
+            # head for a point: the nest or a target
+            gx = 0.0
+            gy = 0.0
+            if goal >= 0:
+                gx = pr.targets[goal, 0]
+                gy = pr.targets[goal, 1]
+            dx = gx - xy[0, i]
+            dy = gy - xy[1, i]
+            err = wrap(math.atan2(dy, dx) - heading[i])
+            if goal >= 0 and dx * dx + dy * dy <= pr.pick_radius * pr.pick_radius and abs(err) < pr.pick_half_angle:
+                if st.picked[goal] == 0:
+                    grab(i, goal, k, st, pr)
+                    if pr.kind == ALNS:
+                        st.route_pos[i] += 1
+                # else: taken by another robot; wait here for the next vision update
+                continue
+            if abs(err) > pr.turn_threshold:  # turn in place toward the goal
+                if not st.aiming[i]:
+                    st.aiming[i] = True
+                    if pr.pause_steps > 0:
+                        st.pause_left[i] = pr.pause_steps
+                        continue
+                heading[i] = wrap(heading[i] + clamp_turn(err, pr.turn_step))
+                continue
+            st.aiming[i] = False
+            heading[i] = wrap(heading[i] + clamp_turn(err, pr.turn_step))  # corrected while driving
+        # drive one step straight ahead; a move that would overlap is not made
+        h = heading[i]
+        nx = xy[0, i] + pr.step_len * math.cos(h)
+        ny = xy[1, i] + pr.step_len * math.sin(h)
+        blocked, bearing = blocking_obstacle(i, nx, ny, xy, st.ghost, pr.radius, pr.half, pr.nest_radius)
+        if not blocked:
+            xy[0, i] = nx
+            xy[1, i] = ny
+            st.dist[i] += pr.step_len
+            if goal == -4:
+                st.run_left[i] -= pr.step_len
+                if st.run_left[i] <= 0.0:
+                    st.run_left[i] = 0.0
+        else:
+            rel = wrap(bearing - h)
+            if abs(rel) <= 0.5 * math.pi:  # bumped: obstacle on the front half
+                begin_avoidance(i, rel, kr, st, pr)
+
+
+@njit(cache=True)
+def communicate(k_step, st, pr):
+    """Phases 1–2: who broadcasts what, what each robot hears, one filter sample each (SPEC §4)."""
+    n = pr.n
+    for i in range(n):
+        b = broadcast_signal(pr.bcast_rule, st.mode[i], st.avoid_from[i], st.seen_cnt[i],
+                             pr.capacity - st.carried[i])
+        st.bcast[i] = b
+        if b > 0:
+            st.bct[i, b - 1] += 1
+    sound_sums(st.xy, st.bcast, pr.A0, pr.Ae, pr.alpha, pr.exact_exp, st.S, st.V, st.cnt)
+    if pr.noise_original:
+        if pr.noise_x > 0.0:
+            term_variance_original(st.xy, st.bcast, pr.A0, pr.Ae, pr.alpha, pr.noise_x, pr.orig_mu, pr.orig_sd,
+                                   k_step, st.W)
+        else:
+            st.W[:, :] = 0.0
+    else:
+        for i in range(n):
+            st.W[0, i] = pr.noise_var_coef * st.V[0, i]
+            st.W[1, i] = pr.noise_var_coef * st.V[1, i]
+    filter_sample(st.S, st.W, pr.queue, k_step, st.blk_sum, st.blk_var, st.blk_cnt, st.prev, st.curr, st.dI,
+                  st.nblocks)
+
+
+@njit(cache=True)
+def step(st, pr):
+    """Advance the whole swarm by one time step ``dt``."""
+    k = st.counters[0]
+    ks = rng.step_key(pr.seed, k)
+    if pr.use_vision and k % pr.vis_every == 0:
+        update_vision(ks, st.xy, st.heading, st.ghost, pr.targets, st.picked, pr.grid_nx, pr.cell, pr.half,
+                      pr.cell_start, pr.cell_items, pr.range2, pr.fov_full, pr.fov_half, pr.fov_bug,
+                      pr.p_s2s, pr.p_u2s, st.seen, st.seen_list, st.seen_cnt, st.scratch)
+    if pr.use_sound:
+        communicate(ks, st, pr)
+    act_all(k, ks, st, pr)
+    st.counters[0] = k + 1
+
+
+@njit(cache=True)
+def run_until(st, pr, step_limit):
+    """Step until ``stop_count`` targets are picked or ``step_limit`` steps are done; returns the step count."""
+    while st.counters[0] < step_limit and st.counters[1] < pr.stop_count:
+        step(st, pr)
+    return st.counters[0]

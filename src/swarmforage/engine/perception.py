@@ -1,0 +1,88 @@
+"""Vision geometry: which targets are in view, found through a uniform cell grid (SPEC §3).
+
+A target is in view when ``|t − p| ≤ range`` and its bearing relative to the heading is
+within ±FoV/2. The grid's cells are at least ``range`` wide, so the 3 × 3 cells around
+the robot's cell hold every target in range. With ``fov_wrap_bug`` (original profile) the
+relative bearing is ``atan2(dy, dx) − heading`` without re-wrapping, which hides the wedge
+behind the robot where that difference leaves [−π, π].
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..models.vision import chain_next
+from . import rng
+from .motion import wrap
+
+
+def build_grid(targets: np.ndarray, arena_side: float, cell: float):
+    """CSR cell grid of the targets: ``(nx, cell, cell_start (nx²+1,), cell_items (T,))``.
+
+    Cell ``(cx, cy)`` has index ``cx·nx + cy`` and covers
+    ``[−L/2 + cx·cell, −L/2 + (cx+1)·cell) × [...]``; ``cell ≥ range``.
+    """
+    nx = max(1, int(math.floor(arena_side / cell)))
+    cell = arena_side / nx  # >= requested size, so 3 x 3 cells still cover the range
+    half = arena_side / 2.0
+    cx = np.clip(((targets[:, 0] + half) / cell).astype(np.int64), 0, nx - 1)
+    cy = np.clip(((targets[:, 1] + half) / cell).astype(np.int64), 0, nx - 1)
+    cid = cx * nx + cy
+    order = np.argsort(cid, kind="stable")
+    counts = np.bincount(cid, minlength=nx * nx)
+    start = np.zeros(nx * nx + 1, dtype=np.int64)
+    np.cumsum(counts, out=start[1:])
+    return nx, float(cell), start, order.astype(np.int64)
+
+
+@njit(cache=True)
+def update_vision(k_step, xy, heading, ghost, targets, picked, grid_nx, cell, half, cell_start, cell_items,
+                  range2, fov_full, fov_half, fov_bug, p_s2s, p_u2s, seen, seen_list, seen_cnt, scratch):
+    """One vision update of every robot not parked (``ghost == 0``): redraw its seen set over the targets in view."""
+    for i in range(xy.shape[1]):
+        if ghost[i] == 0.0:
+            _update_one(i, k_step, xy, heading, targets, picked, grid_nx, cell, half, cell_start, cell_items,
+                        range2, fov_full, fov_half, fov_bug, p_s2s, p_u2s, seen, seen_list, seen_cnt, scratch)
+
+
+@njit(cache=True)
+def _update_one(i, k_step, xy, heading, targets, picked, grid_nx, cell, half, cell_start, cell_items,
+                range2, fov_full, fov_half, fov_bug, p_s2s, p_u2s, seen, seen_list, seen_cnt, scratch):
+    x = xy[0, i]
+    y = xy[1, i]
+    h = heading[i]
+    kr = rng.robot_key(k_step, i)
+    cx = int((x + half) / cell)
+    cy = int((y + half) / cell)
+    cx = min(max(cx, 0), grid_nx - 1)
+    cy = min(max(cy, 0), grid_nx - 1)
+    m = 0
+    for gx in range(max(cx - 1, 0), min(cx + 2, grid_nx)):
+        for gy in range(max(cy - 1, 0), min(cy + 2, grid_nx)):
+            c = gx * grid_nx + gy
+            for q in range(cell_start[c], cell_start[c + 1]):
+                t = cell_items[q]
+                if picked[t]:
+                    continue
+                dx = targets[t, 0] - x
+                dy = targets[t, 1] - y
+                if dx * dx + dy * dy > range2:
+                    continue
+                if fov_bug or not fov_full:
+                    b = math.atan2(dy, dx)
+                    rel = b - h if fov_bug else wrap(b - h)
+                    if abs(rel) > fov_half:
+                        continue
+                if chain_next(seen[i, t] != 0, kr, t, p_s2s, p_u2s):
+                    scratch[m] = t
+                    m += 1
+    for q in range(seen_cnt[i]):
+        seen[i, seen_list[i, q]] = 0
+    for q in range(m):
+        t = scratch[q]
+        seen[i, t] = 1
+        seen_list[i, q] = t
+    seen_cnt[i] = m
