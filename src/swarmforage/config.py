@@ -357,8 +357,9 @@ class VisionConfig:
     @property
     def p_s(self) -> float:
         """Stationary detection probability of the chain."""
-        den = self.p_u2s + 1.0 - self.p_s2s
-        return 1.0 if den == 0 else self.p_u2s / den
+        from .models.vision import stationary_p_s
+
+        return stationary_p_s(self.p_s2s, self.p_u2s)
 
 
 @dataclass(frozen=True)

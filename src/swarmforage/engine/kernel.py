@@ -86,7 +86,7 @@ def grab(i, t, k, st, pr):
     st.aiming[i] = False
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def nearest_seen(i, xy, targets, seen_list, seen_cnt):
     """Index of the nearest target in robot ``i``'s seen set."""
     best = 1e300
@@ -104,37 +104,57 @@ def nearest_seen(i, xy, targets, seen_list, seen_cnt):
     return tb
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def act_all(k, k_step, st, pr):
     """Decision and motion of every robot for step ``k`` (Algorithm 1), in index order."""
     xy = st.xy
     heading = st.heading
     mode = st.mode
+    # Tuple fields are bound once: each attribute access in the loop would cost a reference count.
+    aiming = st.aiming
+    carried = st.carried
+    cnt = st.cnt
+    counters = st.counters
+    dI = st.dI
+    dist = st.dist
+    ghost = st.ghost
+    tumble_p = st.p_t
+    pause_left = st.pause_left
+    pick_left = st.pick_left
+    picked = st.picked
+    route_pos = st.route_pos
+    run_left = st.run_left
+    seen_cnt = st.seen_cnt
+    seen_list = st.seen_list
+    tis = st.tis
+    turn_left = st.turn_left
+    targets = pr.targets
+    routes = pr.routes
     n = pr.n
-    L = pr.routes.shape[1]
+    L = routes.shape[1]
     for i in range(n):
         m = mode[i]
-        st.tis[i, m] += 1
+        tis[i, m] += 1
         if m == PARKED:
             continue
         if m == PICK:  # standing still for the pick time
-            st.pick_left[i] -= 1
-            if st.pick_left[i] <= 0:
+            pick_left[i] -= 1
+            if pick_left[i] <= 0:
                 mode[i] = SEARCH  # resumes from the next step
             continue
-        if st.pause_left[i] > 0:  # original profile: stop before an in-place turn
-            st.pause_left[i] -= 1
+        if pause_left[i] > 0:  # original profile: stop before an in-place turn
+            pause_left[i] -= 1
             continue
-        if st.turn_left[i] != 0.0:  # committed in-place turn (tumble, avoidance, after delivery)
-            r = clamp_turn(st.turn_left[i], pr.turn_step)
+        if turn_left[i] != 0.0:  # committed in-place turn (tumble, avoidance, after delivery)
+            r = clamp_turn(turn_left[i], pr.turn_step)
             heading[i] = wrap(heading[i] + r)
-            st.turn_left[i] -= r
-            if abs(st.turn_left[i]) < 1e-12:
-                st.turn_left[i] = 0.0
+            turn_left[i] -= r
+            if abs(turn_left[i]) < 1e-12:
+                turn_left[i] = 0.0
             continue
         kr = rng.robot_key(k_step, i)
         goal = -3  # -3: drive straight; -1: the nest; t >= 0: target t
-        if m == AVOID and st.run_left[i] > 0.0:
+        if m == AVOID and run_left[i] > 0.0:
             goal = -4  # escape run: straight, counts down
         else:
             if m == AVOID:
@@ -143,24 +163,24 @@ def act_all(k, k_step, st, pr):
             if pr.kind == ALNS:
                 # route following: the next waypoint of the plan, then park
                 while True:
-                    w = pr.routes[i, st.route_pos[i]] if st.route_pos[i] < L else ROUTE_END
+                    w = routes[i, route_pos[i]] if route_pos[i] < L else ROUTE_END
                     if w == ROUTE_END:
                         mode[i] = PARKED
-                        st.ghost[i] = 1e30
+                        ghost[i] = 1e30
                         break
                     if w == NEST_STOP:
                         x = xy[0, i]
                         y = xy[1, i]
                         if x * x + y * y <= pr.home_radius * pr.home_radius:
-                            st.counters[2] += st.carried[i]
-                            st.carried[i] = 0
-                            st.route_pos[i] += 1
+                            counters[2] += carried[i]
+                            carried[i] = 0
+                            route_pos[i] += 1
                             continue
                         mode[i] = HOME
                         goal = -1
                         break
-                    if st.picked[w] != 0:  # taken already (never in a valid plan)
-                        st.route_pos[i] += 1
+                    if picked[w] != 0:  # taken already (never in a valid plan)
+                        route_pos[i] += 1
                         continue
                     mode[i] = ACQUIRE
                     goal = w
@@ -169,40 +189,40 @@ def act_all(k, k_step, st, pr):
                     continue
             else:
                 # 2. homing when full (original: also when partly loaded and no target is left)
-                if m != HOME and (st.carried[i] >= pr.capacity or (
-                        pr.home_none_left and st.carried[i] > 0 and st.counters[1] == pr.T)):
+                if m != HOME and (carried[i] >= pr.capacity or (
+                        pr.home_none_left and carried[i] > 0 and counters[1] == pr.T)):
                     m = HOME
                 if m == HOME:
                     x = xy[0, i]
                     y = xy[1, i]
                     if x * x + y * y <= pr.home_radius * pr.home_radius:
-                        st.counters[2] += st.carried[i]  # drop everything, turn 180°, search again
-                        st.carried[i] = 0
+                        counters[2] += carried[i]  # drop everything, turn 180°, search again
+                        carried[i] = 0
                         mode[i] = SEARCH
-                        st.aiming[i] = False
-                        st.turn_left[i] = math.pi
+                        aiming[i] = False
+                        turn_left[i] = math.pi
                         if pr.pause_steps > 0:
-                            st.pause_left[i] = pr.pause_steps
+                            pause_left[i] = pr.pause_steps
                         continue
                     mode[i] = HOME
                     goal = -1
-                elif st.seen_cnt[i] > 0:  # 4. acquiring: the nearest seen target
+                elif seen_cnt[i] > 0:  # 4. acquiring: the nearest seen target
                     mode[i] = ACQUIRE
-                    goal = nearest_seen(i, xy, pr.targets, st.seen_list, st.seen_cnt)
+                    goal = nearest_seen(i, xy, targets, seen_list, seen_cnt)
                 else:  # 3 + 5. searching: tumble with P_t, else drive straight
                     mode[i] = SEARCH
-                    st.aiming[i] = False
+                    aiming[i] = False
                     p_t = pr.p_b
                     if pr.use_sound:
-                        p_t = tumble_probability(pr.p_b, st.dI[0, i], st.dI[1, i], st.cnt[0, i] > 0,
-                                                 st.cnt[1, i] > 0, pr.a_m, pr.a_d, pr.r_m, pr.r_d)
-                    st.p_t[i] = p_t
+                        p_t = tumble_probability(pr.p_b, dI[0, i], dI[1, i], cnt[0, i] > 0,
+                                                 cnt[1, i] > 0, pr.a_m, pr.a_d, pr.r_m, pr.r_d)
+                    tumble_p[i] = p_t
                     if rng.uniform(kr, rng.TUMBLE, 0) < p_t:
                         delta = wrap(pr.tumble_mu + pr.tumble_sigma * rng.normal(kr, rng.TUMBLE, 1))
                         if abs(delta) > pr.turn_threshold:
-                            st.turn_left[i] = delta
+                            turn_left[i] = delta
                             if pr.pause_steps > 0:
-                                st.pause_left[i] = pr.pause_steps
+                                pause_left[i] = pr.pause_steps
                             continue
                         heading[i] = wrap(heading[i] + delta)
         if goal >= -1:
@@ -210,57 +230,62 @@ def act_all(k, k_step, st, pr):
             gx = 0.0
             gy = 0.0
             if goal >= 0:
-                gx = pr.targets[goal, 0]
-                gy = pr.targets[goal, 1]
+                gx = targets[goal, 0]
+                gy = targets[goal, 1]
             dx = gx - xy[0, i]
             dy = gy - xy[1, i]
             err = wrap(math.atan2(dy, dx) - heading[i])
             if goal >= 0 and dx * dx + dy * dy <= pr.pick_radius * pr.pick_radius and abs(err) < pr.pick_half_angle:
-                if st.picked[goal] == 0:
+                if picked[goal] == 0:
                     grab(i, goal, k, st, pr)
                     if pr.kind == ALNS:
-                        st.route_pos[i] += 1
+                        route_pos[i] += 1
                 # else: taken by another robot; wait here for the next vision update
                 continue
             if abs(err) > pr.turn_threshold:  # turn in place toward the goal
-                if not st.aiming[i]:
-                    st.aiming[i] = True
+                if not aiming[i]:
+                    aiming[i] = True
                     if pr.pause_steps > 0:
-                        st.pause_left[i] = pr.pause_steps
+                        pause_left[i] = pr.pause_steps
                         continue
                 heading[i] = wrap(heading[i] + clamp_turn(err, pr.turn_step))
                 continue
-            st.aiming[i] = False
+            aiming[i] = False
             heading[i] = wrap(heading[i] + clamp_turn(err, pr.turn_step))  # corrected while driving
         # drive one step straight ahead; a move that would overlap is not made
         h = heading[i]
         nx = xy[0, i] + pr.step_len * math.cos(h)
         ny = xy[1, i] + pr.step_len * math.sin(h)
-        blocked, bearing = blocking_obstacle(i, nx, ny, xy, st.ghost, pr.radius, pr.half, pr.nest_radius)
+        blocked, bearing = blocking_obstacle(i, nx, ny, xy, ghost, pr.radius, pr.half, pr.nest_radius)
         if not blocked:
             xy[0, i] = nx
             xy[1, i] = ny
-            st.dist[i] += pr.step_len
+            dist[i] += pr.step_len
             if goal == -4:
-                st.run_left[i] -= pr.step_len
-                if st.run_left[i] <= 0.0:
-                    st.run_left[i] = 0.0
+                run_left[i] -= pr.step_len
+                if run_left[i] <= 0.0:
+                    run_left[i] = 0.0
         else:
             rel = wrap(bearing - h)
             if abs(rel) <= 0.5 * math.pi:  # bumped: obstacle on the front half
                 begin_avoidance(i, rel, kr, st, pr)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def communicate(k_step, st, pr):
     """Phases 1–2: who broadcasts what, what each robot hears, one filter sample each (SPEC §4)."""
     n = pr.n
+    mode = st.mode
+    avoid_from = st.avoid_from
+    seen_cnt = st.seen_cnt
+    carried = st.carried
+    bcast = st.bcast
+    bct = st.bct
     for i in range(n):
-        b = broadcast_signal(pr.bcast_rule, st.mode[i], st.avoid_from[i], st.seen_cnt[i],
-                             pr.capacity - st.carried[i])
-        st.bcast[i] = b
+        b = broadcast_signal(pr.bcast_rule, mode[i], avoid_from[i], seen_cnt[i], pr.capacity - carried[i])
+        bcast[i] = b
         if b > 0:
-            st.bct[i, b - 1] += 1
+            bct[i, b - 1] += 1
     sound_sums(st.xy, st.bcast, pr.A0, pr.Ae, pr.alpha, pr.exact_exp, st.S, st.V, st.cnt)
     if pr.noise_original:
         if pr.noise_x > 0.0:
@@ -269,14 +294,16 @@ def communicate(k_step, st, pr):
         else:
             st.W[:, :] = 0.0
     else:
+        W = st.W
+        V = st.V
         for i in range(n):
-            st.W[0, i] = pr.noise_var_coef * st.V[0, i]
-            st.W[1, i] = pr.noise_var_coef * st.V[1, i]
+            W[0, i] = pr.noise_var_coef * V[0, i]
+            W[1, i] = pr.noise_var_coef * V[1, i]
     filter_sample(st.S, st.W, pr.queue, k_step, st.blk_sum, st.blk_var, st.blk_cnt, st.prev, st.curr, st.dI,
                   st.nblocks)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def step(st, pr):
     """Advance the whole swarm by one time step ``dt``."""
     k = st.counters[0]

@@ -30,32 +30,33 @@ def clamp_turn(err, max_step):
     return err
 
 
-@njit(cache=True, fastmath={"nnan", "nsz"})  # lets the exact min-reduction vectorise
-def nearest_robot(i, nx, ny, xy, ghost):
-    """``(j, d²)`` of the robot nearest to the point (nx, ny), robot ``i`` and parked robots excluded."""
+@njit(cache=True, fastmath={"nnan", "nsz"}, inline="always")  # lets the exact min-reduction vectorise
+def nearest_robot_d2(i, nx, ny, xy, ghost):
+    """Smallest squared distance (m²) from the point (nx, ny) to another robot's centre (parked ones excluded)."""
     best = 1e300
-    n = xy.shape[1]
-    x = xy[0]
-    y = xy[1]
-    for j in range(n):
-        dx = x[j] - nx
-        dy = y[j] - ny
+    for j in range(xy.shape[1]):
+        dx = xy[0, j] - nx
+        dy = xy[1, j] - ny
         d2 = dx * dx + dy * dy + ghost[j]
         d2 = 1e300 if j == i else d2
         best = d2 if d2 < best else best
-    if best >= 1e299:
-        return -1, best
-    for j in range(n):
-        if j == i:
-            continue
-        dx = x[j] - nx
-        dy = y[j] - ny
-        if dx * dx + dy * dy + ghost[j] == best:
-            return j, best
-    return -1, best
+    return best
 
 
 @njit(cache=True)
+def robot_at_d2(i, nx, ny, xy, ghost, d2):
+    """Index of the first robot other than ``i`` at squared distance ``d2`` from (nx, ny)."""
+    for j in range(xy.shape[1]):
+        if j == i:
+            continue
+        dx = xy[0, j] - nx
+        dy = xy[1, j] - ny
+        if dx * dx + dy * dy + ghost[j] == d2:
+            return j
+    return -1
+
+
+@njit(cache=True, inline="always")
 def blocking_obstacle(i, nx, ny, xy, ghost, radius, half, nest_radius):
     """Whether robot ``i`` at the proposed centre (nx, ny) would overlap a wall, the nest or a robot.
 
@@ -87,11 +88,12 @@ def blocking_obstacle(i, nx, ny, xy, ghost, radius, half, nest_radius):
         if p > pen:
             pen = p
             bearing = math.atan2(-y, -x)
-    j, d2 = nearest_robot(i, nx, ny, xy, ghost)
+    d2 = nearest_robot_d2(i, nx, ny, xy, ghost)
     two_r = 2.0 * radius
-    if j >= 0 and d2 < two_r * two_r:
+    if d2 < two_r * two_r:
         p = two_r - math.sqrt(d2)
         if p > pen:
+            j = robot_at_d2(i, nx, ny, xy, ghost, d2)
             pen = p
             bearing = math.atan2(xy[1, j] - y, xy[0, j] - x)
     return pen > 0.0, bearing

@@ -38,7 +38,7 @@ def build_grid(targets: np.ndarray, arena_side: float, cell: float):
     return nx, float(cell), start, order.astype(np.int64)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def update_vision(k_step, xy, heading, ghost, targets, picked, grid_nx, cell, half, cell_start, cell_items,
                   range2, fov_full, fov_half, fov_bug, p_s2s, p_u2s, seen, seen_list, seen_cnt, scratch):
     """One vision update of every robot not parked (``ghost == 0``): redraw its seen set over the targets in view."""
@@ -48,7 +48,7 @@ def update_vision(k_step, xy, heading, ghost, targets, picked, grid_nx, cell, ha
                         range2, fov_full, fov_half, fov_bug, p_s2s, p_u2s, seen, seen_list, seen_cnt, scratch)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _update_one(i, k_step, xy, heading, targets, picked, grid_nx, cell, half, cell_start, cell_items,
                 range2, fov_full, fov_half, fov_bug, p_s2s, p_u2s, seen, seen_list, seen_cnt, scratch):
     x = xy[0, i]

@@ -62,7 +62,7 @@ def intensity(d, A0=299.18, alpha=0.12, Ae=48.18):
     return A0 * np.exp(-alpha * np.asarray(d, dtype=float)) + Ae
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def sound_sums(xy, bcast, A0, Ae, alpha, use_exact_exp, S, V, cnt):
     """Per signal and listener: ``S[k,i] = Σ_j A_ij``, ``V[k,i] = Σ_j A_ij²``, ``cnt[k,i]`` sources.
 
@@ -71,8 +71,6 @@ def sound_sums(xy, bcast, A0, Ae, alpha, use_exact_exp, S, V, cnt):
     term is masked out, not subtracted, so each sum is exact for its terms.
     """
     n = xy.shape[1]
-    x = xy[0]
-    y = xy[1]
     S[:, :] = 0.0
     V[:, :] = 0.0
     cnt[:, :] = 0
@@ -80,30 +78,28 @@ def sound_sums(xy, bcast, A0, Ae, alpha, use_exact_exp, S, V, cnt):
         b = bcast[j]
         if b == 0:
             continue
-        Sk = S[b - 1]
-        Vk = V[b - 1]
-        xj = x[j]
-        yj = y[j]
+        k = b - 1
+        xj = xy[0, j]
+        yj = xy[1, j]
         if use_exact_exp:
             for i in range(n):
-                dx = x[i] - xj
-                dy = y[i] - yj
+                dx = xy[0, i] - xj
+                dy = xy[1, i] - yj
                 m = 0.0 if i == j else 1.0
                 e = (A0 * np.exp(-alpha * np.sqrt(dx * dx + dy * dy)) + Ae) * m
-                Sk[i] += e
-                Vk[i] += e * e
+                S[k, i] += e
+                V[k, i] += e * e
         else:
             for i in range(n):
-                dx = x[i] - xj
-                dy = y[i] - yj
+                dx = xy[0, i] - xj
+                dy = xy[1, i] - yj
                 m = 0.0 if i == j else 1.0
                 e = (A0 * exp_neg(-alpha * np.sqrt(dx * dx + dy * dy)) + Ae) * m
-                Sk[i] += e
-                Vk[i] += e * e
-        ck = cnt[b - 1]
+                S[k, i] += e
+                V[k, i] += e * e
         for i in range(n):
-            ck[i] += 1
-        ck[j] -= 1
+            cnt[k, i] += 1
+        cnt[k, j] -= 1
 
 
 @njit(cache=True)
@@ -124,7 +120,7 @@ def term_variance_original(xy, bcast, A0, Ae, alpha, noise_x, mu, sd, k_step, W)
             W[b - 1, i] += s * s * a * a
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def filter_sample(S, var, queue, k_step, blk_sum, blk_var, blk_cnt, prev, curr, dI, nblocks):
     """Add this step's sample of both signals for every listener; close blocks every ``queue`` steps.
 
@@ -141,7 +137,7 @@ def filter_sample(S, var, queue, k_step, blk_sum, blk_var, blk_cnt, prev, curr, 
             _close_block(i, queue, k_step, blk_sum, blk_var, blk_cnt, prev, curr, dI, nblocks)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _close_block(i, queue, k_step, blk_sum, blk_var, blk_cnt, prev, curr, dI, nblocks):
     kr = rng.robot_key(k_step, i)
     for k in range(2):

@@ -41,7 +41,7 @@ class DetectorPreset:
 
 def stationary_p_s(p_s2s: float, p_u2s: float) -> float:
     """``P_s = P_u2s / (P_u2s + 1 − P_s2s)``; 1 for the degenerate always-seen chain (denominator 0)."""
-    den = p_u2s + 1.0 - p_s2s
+    den = p_u2s + (1.0 - p_s2s)  # 1 - p_s2s first: exact, so P_s never exceeds 1
     return 1.0 if den == 0.0 else p_u2s / den
 
 

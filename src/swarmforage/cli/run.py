@@ -1,0 +1,213 @@
+"""Commands ``run``, ``worlds``, ``show-config`` and ``bench``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+from ..config import ConfigError, SimConfig, parse_comm, parse_gains
+from ..worlds import WORLDS
+from .common import add_world_options, world_from_args
+
+
+def register(sub) -> None:
+    p = sub.add_parser("run", help="run one simulation")
+    add_config_options(p)
+    p.add_argument("--seed", type=int, default=0, help="the run's seed (default 0)")
+    p.add_argument("--json", action="store_true", help="print exactly one JSON object")
+    p.add_argument("--record", metavar="NPZ", default=None, help="save a recording of the run (see 'animate')")
+    p.add_argument("--record-every", type=float, default=0.5, metavar="S", help="recording interval, simulated s")
+    p.set_defaults(handler=cmd_run)
+
+    p = sub.add_parser("worlds", help="list the named worlds")
+    p.set_defaults(handler=cmd_worlds)
+
+    p = sub.add_parser("show-config", help="print the resolved configuration as TOML")
+    add_config_options(p)
+    p.set_defaults(handler=cmd_show_config)
+
+    p = sub.add_parser("bench", help="throughput of the standard scenario (One50m, 36 robots, A4m100d-R1m10d, N100-Q40)")
+    p.add_argument("--cores", type=int, default=1, help="worker processes (default 1)")
+    p.add_argument("--seconds", type=float, default=10.0, help="measure for at least this long after compilation")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(handler=cmd_bench)
+
+
+# --------------------------------------------------------------------------- config from flags
+def add_config_options(p: argparse.ArgumentParser) -> None:
+    """Flags that describe one simulation; each overrides ``--config`` and the profile."""
+    p.add_argument("--config", metavar="TOML", default=None, help="start from this config file")
+    p.add_argument("--profile", choices=("paper", "original"), default=None, help="switch set of SPEC §9 (default paper)")
+    add_world_options(p, default=None)
+    p.add_argument("--controller", choices=("rw", "repatt", "alns"), default=None)
+    p.add_argument("--gains", default=None, help="e.g. A4m100d-R1m10d")
+    p.add_argument("--comm", default=None, help="noise and filter, e.g. N100-Q40")
+    p.add_argument("--robots", type=int, default=None)
+    p.add_argument("--capacity", type=int, default=None)
+    p.add_argument("--vision", default=None, metavar="P_S2S,P_U2S", help="detector chain, e.g. 0.9,0.1 (1,1 = perfect)")
+    p.add_argument("--vision-preset", default=None, metavar="NAME", help="a detector preset, e.g. mSSD-220@50fps")
+    p.add_argument("--vision-rate", type=float, default=None, metavar="HZ", help="vision updates per second: 40, 4, 1, ...")
+    p.add_argument("--fov", type=float, default=None, metavar="DEG", help="field of view (default 360)")
+    p.add_argument("--max-time", type=float, default=None, metavar="S", help="time limit, simulated s (default 36000)")
+    p.add_argument("--set", action="append", default=[], metavar="SECTION.FIELD=VALUE",
+                   help="set any field, e.g. --set comm.alpha=0.1039 (repeatable)")
+
+
+def _parse_value(text: str):
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError:
+        return text
+
+
+def config_from_args(args: argparse.Namespace) -> SimConfig:
+    """The :class:`SimConfig` the flags describe: config file or profile, then each given flag."""
+    if args.config:
+        data = SimConfig.from_toml(args.config).to_dict()
+        if args.profile:
+            raise ConfigError("--profile", args.profile, "cannot be combined with --config (the file holds every switch)")
+    else:
+        data = {"profile": args.profile or "paper"}
+    sec = lambda name: data.setdefault(name, {})  # noqa: E731
+    if args.world or args.layout or args.starts:
+        name = args.world or data.get("world", {}).get("name", "One50m")
+        w = world_from_args(args, name)
+        world = sec("world")
+        if args.world:  # a named world brings its own arena, targets and formation
+            world.pop("targets", None)
+            world.pop("starts", None)
+            world["arena_side"] = w.arena_side
+        world["name"] = name
+        if w.targets is not None:
+            world["targets"] = w.targets
+        if w.starts is not None:
+            world["starts"] = w.starts
+    if args.controller:
+        sec("controller")["kind"] = args.controller
+    if args.gains:
+        a_m, a_d, r_m, r_d = parse_gains(args.gains)
+        sec("controller").update(a_m=a_m, a_d=a_d, r_m=r_m, r_d=r_d)
+    if args.comm:
+        noise, queue = parse_comm(args.comm)
+        sec("comm").update(noise=noise, queue=queue)
+    if args.robots is not None:
+        sec("swarm")["n_robots"] = args.robots
+    if args.capacity is not None:
+        sec("swarm")["capacity"] = args.capacity
+    if args.vision_preset:
+        from ..models.vision import get_preset
+
+        preset = get_preset(args.vision_preset)
+        sec("vision").update(p_s2s=preset.p_s2s, p_u2s=preset.p_u2s, preset=preset.name)
+    if args.vision:
+        parts = args.vision.split(",")
+        try:
+            s2s, u2s = (float(x) for x in parts)
+        except ValueError:
+            raise ConfigError("--vision", args.vision, "must be two probabilities P_s2s,P_u2s, e.g. 0.9,0.1") from None
+        sec("vision").update(p_s2s=s2s, p_u2s=u2s)
+    if args.vision_rate is not None:
+        sec("vision")["rate_hz"] = args.vision_rate
+    if args.fov is not None:
+        sec("vision")["fov_deg"] = args.fov
+    if args.max_time is not None:
+        sec("run")["max_time"] = args.max_time
+    for item in args.set:
+        key, eq, value = item.partition("=")
+        section, dot, fld = key.partition(".")
+        if not eq or not dot:
+            raise ConfigError("--set", item, "must look like SECTION.FIELD=VALUE, e.g. comm.alpha=0.1039")
+        sec(section)[fld] = _parse_value(value)
+    return SimConfig.from_dict(data)
+
+
+# --------------------------------------------------------------------------- commands
+def cmd_run(args) -> int:
+    from .. import simulate
+
+    config = config_from_args(args)
+    if args.seed < 0:
+        raise ConfigError("--seed", args.seed, "must be a non-negative integer")
+    progress = None if args.json else _live_progress(config)
+    record_every = args.record_every if args.record else None
+    if args.record:
+        _check_writable(args.record)
+    result = simulate(config, args.seed, record_every=record_every, progress=progress)
+    if args.record:
+        from ..recording import save
+
+        save(result.recording, args.record)
+    if args.json:
+        print(result.to_json())
+        return 0
+    sys.stderr.write("\n")
+    t90 = f"{result.t_90:.1f} s" if result.t_90 is not None else "not reached (censored)"
+    print(f"{config.label} on {config.world.name}, {config.swarm.n_robots} robots, seed {args.seed}")
+    print(f"  t_90      {t90}")
+    print(f"  picked    {result.picked} of {len(result.pick_times)} (delivered {result.delivered})")
+    print(f"  censored  {result.censored}")
+    print(f"  simulated {result.t_end:.1f} s in {result.steps} steps")
+    if args.record:
+        print(f"  recording {args.record}")
+    return 0
+
+
+def _check_writable(path: str) -> None:
+    """Fail before a long run, not after it, when the recording cannot be written."""
+    import os
+    from pathlib import Path
+
+    parent = Path(path).resolve().parent
+    if not parent.is_dir() or not os.access(parent, os.W_OK):
+        raise ConfigError("--record", path, f"must be a writable path (folder {parent} does not exist or is read-only)")
+    if not path.endswith(".npz"):
+        raise ConfigError("--record", path, "must end in .npz")
+
+
+def _live_progress(config: SimConfig):
+    """A progress callback that rewrites one stderr line: picked, simulated time, speed."""
+    n = config.swarm.n_robots
+
+    def show(p) -> None:
+        rate = p.sim_time / p.wall_time if p.wall_time > 0 else 0.0
+        sys.stderr.write(f"\r  picked {p.picked:4d}/{p.stop_count}  t = {p.sim_time:8.1f} s  "
+                         f"{rate:8.0f}x real time  {p.robot_steps / max(p.wall_time, 1e-9) / 1e6:6.2f} M robot-steps/s")
+        sys.stderr.flush()
+
+    return show if n else None
+
+
+def cmd_worlds(args) -> int:
+    print(f"{'name':<12} {'arena (m)':>9} {'targets':>7}  distribution")
+    for name, spec in WORLDS.items():
+        rules = "; ".join(f"{c} in [{b[0]:g},{b[1]:g}]x[{b[2]:g},{b[3]:g}]" for c, b in spec.distribution.rules)
+        print(f"{name:<12} {spec.arena_side:>9g} {spec.distribution.n_targets:>7}  {rules}")
+    return 0
+
+
+def cmd_show_config(args) -> int:
+    print(config_from_args(args).to_toml(), end="")
+    return 0
+
+
+def cmd_bench(args) -> int:
+    from ..bench import run_bench
+
+    if args.cores < 1:
+        raise ConfigError("--cores", args.cores, "must be an integer >= 1")
+    if not args.seconds > 0:
+        raise ConfigError("--seconds", args.seconds, "must be > 0")
+    out = run_bench(cores=args.cores, seconds=args.seconds, log=None if args.json else sys.stderr)
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    print(f"standard scenario: {out['scenario']}")
+    print(f"  cores                 {out['cores']}")
+    print(f"  simulations           {out['sims']} in {out['wall_s']:.1f} s")
+    print(f"  robot-steps per s     {out['robot_steps_per_s'] / 1e6:.2f} M")
+    print(f"  simulations per hour  {out['sims_per_hour']:.0f}")
+    print(f"  gain search (540,000 runs) projected: {out['gain_search_hours']:.1f} h")
+    print(f"  first call (compile or cache load): {out['first_call_s']:.2f} s")
+    return 0
