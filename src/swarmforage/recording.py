@@ -1,21 +1,97 @@
-"""Snapshots of a run taken every ``record_every`` simulated seconds (filled by :func:`swarmforage.simulate`).
+"""Snapshots of a run taken every ``record_every`` simulated seconds, and their ``.npz`` file format.
+
+:func:`swarmforage.simulate` fills a :class:`Recording` when asked to
+(``simulate(config, seed, record_every=0.5)``); :func:`save` writes it to one compressed
+``.npz`` file and :func:`load` reads it back, checking every array. :func:`record` runs a
+simulation and saves its recording in one call.
 
 Shapes: ``F`` frames, ``n`` robots, ``T`` targets.
+
+File format (version :data:`FORMAT_VERSION`), one ``numpy.savez_compressed`` archive:
+
+=================  ===========  ==============================================
+array              shape        meaning
+=================  ===========  ==============================================
+``format``         ()  str      :data:`FORMAT_NAME`
+``format_version`` ()  int      :data:`FORMAT_VERSION`
+``config_json``    ()  str      ``SimConfig.to_json()`` of the run
+``seed``           ()  int      the run's seed
+``code_version``   ()  str      ``swarmforage.version.code_version()`` at save time
+``arena_side``     ()  float    L, m
+``nest_radius``    ()  float    m
+``robot_radius``   ()  float    m
+``times``          (F,)         s, non-decreasing
+``pos``            (F, n, 2)    m
+``heading``        (F, n)       rad
+``state``          (F, n)       int8 codes of ``result.STATE_NAMES``
+``carried``        (F, n)       int16, targets carried
+``broadcast``      (F, n)       int8: 0 silent, 1 repulsion, 2 attraction
+``picked``         (F, T)       bool, target already picked
+``targets``        (T, 2)       m
+=================  ===========  ==============================================
 """
 
 from __future__ import annotations
 
+import json
+import os
+import tempfile
+import zipfile
+import zlib
 from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .config import SimConfig
+from .config import ConfigError, SimConfig
+from .result import SIGNAL_NAMES, STATE_NAMES
 
-__all__ = ["Recording"]
+if TYPE_CHECKING:  # pragma: no cover
+    from .result import RunResult
+
+__all__ = ["Recording", "save", "load", "record", "check_arrays", "check_writable", "FORMAT_NAME", "FORMAT_VERSION"]
+
+#: Value of the ``format`` entry of a recording file.
+FORMAT_NAME = "swarmforage-recording"
+#: Version of the file layout; :func:`load` refuses other versions.
+FORMAT_VERSION = 1
+
+#: Per-frame arrays and the dtype :func:`load` gives them.
+_FRAME_DTYPES = {
+    "times": np.float64,
+    "pos": np.float64,
+    "heading": np.float64,
+    "state": np.int8,
+    "carried": np.int16,
+    "broadcast": np.int8,
+    "picked": np.bool_,
+}
+_SCALARS = ("arena_side", "nest_radius", "robot_radius")
+_META = ("format", "format_version", "config_json", "seed")
 
 
 @dataclass(frozen=True, eq=False)
 class Recording:
+    """Snapshots of one run; the shapes are checked on construction.
+
+    Attributes
+    ----------
+    times : (F,) s, simulated time of each snapshot, non-decreasing.
+    pos : (F, n, 2) m, robot centres.
+    heading : (F, n) rad, robot yaw.
+    state : (F, n) int8, codes of :data:`swarmforage.result.STATE_NAMES`.
+    carried : (F, n) int16, targets carried.
+    broadcast : (F, n) int8, 0 silent, 1 repulsion, 2 attraction.
+    picked : (F, T) bool, target ``k`` has been picked by frame ``f``.
+    targets : (T, 2) m, target coordinates.
+    arena_side : m, L (walls at ±L/2).
+    nest_radius : m.
+    robot_radius : m.
+    config : the run's configuration.
+    seed : the run's seed.
+    """
+
     times: np.ndarray  # (F,) s
     pos: np.ndarray  # (F, n, 2) m
     heading: np.ndarray  # (F, n) rad
@@ -29,3 +105,217 @@ class Recording:
     robot_radius: float  # m
     config: SimConfig
     seed: int
+
+    def __post_init__(self):
+        check_arrays({name: getattr(self, name) for name in (*_FRAME_DTYPES, "targets")}, "recording")
+
+    @property
+    def n_frames(self) -> int:
+        """F, the number of snapshots."""
+        return int(self.times.shape[0])
+
+    @property
+    def n_robots(self) -> int:
+        """n."""
+        return int(self.pos.shape[1])
+
+    @property
+    def n_targets(self) -> int:
+        """T."""
+        return int(self.targets.shape[0])
+
+    @property
+    def duration(self) -> float:
+        """Simulated time spanned by the snapshots, ``times[-1] − times[0]`` (s)."""
+        return float(self.times[-1] - self.times[0])
+
+
+def check_arrays(arrays: dict[str, Any], source: str) -> None:
+    """Check that the frame arrays of a recording agree in shape and range.
+
+    Parameters
+    ----------
+    arrays : the arrays ``times, pos, heading, state, carried, broadcast, picked, targets``.
+    source : what to name in an error (a file path, or ``"recording"``).
+
+    Raises
+    ------
+    ConfigError
+        Naming ``source: array``, its shape and the shape expected from ``times`` (F),
+        ``pos`` (n) and ``targets`` (T).
+    """
+    shapes = {name: np.shape(a) for name, a in arrays.items()}
+
+    def bad(name, value, allowed):
+        raise ConfigError(f"{source}: {name}", value, allowed)
+
+    t = shapes["times"]
+    if len(t) != 1 or t[0] < 1:
+        bad("times", f"shape {t}", "must be a 1-D array of at least one snapshot time (s)")
+    f = t[0]
+    p = shapes["pos"]
+    if len(p) != 3 or p[2] != 2 or p[1] < 1:
+        bad("pos", f"shape {p}", "must have shape (frames, robots, 2) with at least one robot")
+    n = p[1]
+    tg = shapes["targets"]
+    if len(tg) != 2 or tg[1] != 2:
+        bad("targets", f"shape {tg}", "must have shape (targets, 2)")
+    n_t = tg[0]
+    expected = {"pos": (f, n, 2), "heading": (f, n), "state": (f, n), "carried": (f, n),
+                "broadcast": (f, n), "picked": (f, n_t)}
+    for name, shape in expected.items():
+        if shapes[name] != shape:
+            bad(name, f"shape {shapes[name]}",
+                f"must have shape {shape} to match {f} frames in times, {n} robots in pos and {n_t} targets "
+                "(a truncated or inconsistent recording)")
+    times = np.asarray(arrays["times"], dtype=float)
+    if not np.all(np.isfinite(times)) or np.any(np.diff(times) < 0):
+        bad("times", "not finite and non-decreasing", "snapshot times must be finite and non-decreasing (s)")
+    for name, top, names in (("state", len(STATE_NAMES) - 1, STATE_NAMES),
+                             ("broadcast", len(SIGNAL_NAMES), ("silent",) + SIGNAL_NAMES)):
+        a = np.asarray(arrays[name])
+        if a.size and (a.min() < 0 or a.max() > top):
+            bad(name, f"codes {int(a.min())}..{int(a.max())}",
+                f"codes must be 0..{top} ({', '.join(f'{k} {s}' for k, s in enumerate(names))})")
+
+
+# --------------------------------------------------------------------------- files
+def save(recording: Recording, path: str | os.PathLike) -> Path:
+    """Write ``recording`` to ``path`` as a compressed ``.npz`` (layout in the module docstring).
+
+    The file is written to a temporary name beside ``path`` and renamed at the end, so an
+    interrupted save never leaves a truncated file under ``path``. The path is used as given
+    (no ``.npz`` is appended).
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    ConfigError
+        If ``recording`` is not a :class:`Recording` or ``path`` cannot be written.
+    """
+    if not isinstance(recording, Recording):
+        raise ConfigError("recording", type(recording).__name__, "must be a swarmforage.recording.Recording")
+    from .version import code_version
+
+    out = Path(path)
+    check_writable(out, "recording file")
+    payload = {
+        "format": np.array(FORMAT_NAME),
+        "format_version": np.array(FORMAT_VERSION, dtype=np.int64),
+        "config_json": np.array(recording.config.to_json()),
+        "seed": np.array(int(recording.seed), dtype=np.int64),
+        "code_version": np.array(code_version()),
+        **{name: np.array(float(getattr(recording, name))) for name in _SCALARS},
+        **{name: np.asarray(getattr(recording, name)) for name in _FRAME_DTYPES},
+        "targets": np.asarray(recording.targets, dtype=np.float64),
+    }
+    tmp = None
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
+        with os.fdopen(fd, "wb") as fh:
+            np.savez_compressed(fh, **payload)
+        os.replace(tmp, out)
+    except OSError as exc:
+        if tmp is not None and os.path.exists(tmp):
+            os.unlink(tmp)
+        raise ConfigError("recording file", str(path), f"must be a writable path ({exc.strerror or exc})") from None
+    return out
+
+
+def load(path: str | os.PathLike) -> Recording:
+    """Read a recording written by :func:`save`, checking every array.
+
+    Raises
+    ------
+    ConfigError
+        If the file is missing or unreadable, is not an ``.npz`` archive (or is cut short),
+        lacks an array, has another format version, holds an invalid configuration, or its
+        arrays disagree in shape (see :func:`check_arrays`). The message names the file and
+        the array.
+    """
+    p = Path(path)
+    src = str(path)
+    if not p.is_file():
+        raise ConfigError("recording file", src, "must be an existing .npz file written by swarmforage (swarmforage run --record)")
+    not_npz = "must be an .npz recording written by swarmforage; the file is not a readable npz archive"
+    try:
+        npz = np.load(p, allow_pickle=False)
+        if not isinstance(npz, np.lib.npyio.NpzFile):  # a .npy file holds one bare array
+            raise ConfigError("recording file", src, not_npz + " (it holds a single .npy array)")
+        with npz:
+            missing = [k for k in (*_META, *_SCALARS, *_FRAME_DTYPES, "targets") if k not in npz.files]
+            if missing:
+                raise ConfigError(f"{src}: {missing[0]}", "missing",
+                                  "a recording needs the arrays " + ", ".join((*_META, *_SCALARS, *_FRAME_DTYPES, "targets"))
+                                  + f" (missing: {', '.join(missing)})")
+            data = {k: npz[k] for k in (*_META, *_SCALARS, *_FRAME_DTYPES, "targets")}
+    except ConfigError:
+        raise
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile, zlib.error, KeyError) as exc:
+        raise ConfigError("recording file", src, f"{not_npz} ({type(exc).__name__}: {exc})") from None
+
+    if str(data["format"]) != FORMAT_NAME:
+        raise ConfigError(f"{src}: format", str(data["format"]), f"must be {FORMAT_NAME!r}")
+    version = int(data["format_version"])
+    if version != FORMAT_VERSION:
+        raise ConfigError(f"{src}: format_version", version, f"this swarmforage reads version {FORMAT_VERSION}")
+    try:
+        config = SimConfig.from_dict(json.loads(str(data["config_json"])))
+    except json.JSONDecodeError as exc:
+        raise ConfigError(f"{src}: config_json", "not JSON", f"must hold SimConfig.to_json() text ({exc})") from None
+    except ConfigError as exc:
+        raise ConfigError(f"{src}: config_json {exc.field_name}", exc.value, exc.allowed) from None
+    for name in ("seed", *_SCALARS):
+        if np.shape(data[name]) != ():
+            raise ConfigError(f"{src}: {name}", f"shape {np.shape(data[name])}", "must be a single number")
+
+    check_arrays({k: data[k] for k in (*_FRAME_DTYPES, "targets")}, src)
+    arrays = {k: np.asarray(data[k], dtype=dt) for k, dt in _FRAME_DTYPES.items()}
+    return Recording(
+        **arrays,
+        targets=np.asarray(data["targets"], dtype=np.float64),
+        arena_side=float(data["arena_side"]),
+        nest_radius=float(data["nest_radius"]),
+        robot_radius=float(data["robot_radius"]),
+        config=config,
+        seed=int(data["seed"]),
+    )
+
+
+def check_writable(path: Path, what: str) -> None:
+    """Raise :class:`ConfigError` unless a file can be created at ``path`` (its folder exists and is writable)."""
+    parent = path.parent if str(path.parent) else Path(".")
+    if path.is_dir():
+        raise ConfigError(what, str(path), "must be a file path, not a folder")
+    if not parent.is_dir():
+        raise ConfigError(what, str(path), f"must be in an existing folder ({parent} does not exist)")
+    if not os.access(parent, os.W_OK | os.X_OK) or (path.exists() and not os.access(path, os.W_OK)):
+        raise ConfigError(what, str(path), "must be a writable path (permission denied)")
+
+
+def record(config: SimConfig, seed: int, path: str | os.PathLike, every: float = 0.5) -> "RunResult":
+    """Run ``simulate(config, seed, record_every=every)`` and save its recording to ``path``.
+
+    Parameters
+    ----------
+    config, seed : as for :func:`swarmforage.simulate`.
+    path : the ``.npz`` file to write (checked before the run starts).
+    every : s of simulated time between snapshots.
+
+    Returns
+    -------
+    RunResult
+        The run's result; ``result.recording`` is what was saved.
+    """
+    check_writable(Path(path), "recording file")
+    from . import simulate  # lazy: the kernel compiles on first use
+
+    result = simulate(config, seed, record_every=every)
+    if result.recording is None:  # pragma: no cover - simulate records whenever record_every > 0
+        raise ConfigError("record_every", every, "must be > 0 to record snapshots")
+    save(result.recording, path)
+    return result

@@ -128,6 +128,9 @@ def act_all(k, k_step, st, pr):
     seen_list = st.seen_list
     tis = st.tis
     turn_left = st.turn_left
+    cos_h = st.cos_h
+    sin_h = st.sin_h
+    trig_h = st.trig_h
     targets = pr.targets
     routes = pr.routes
     n = pr.n
@@ -254,8 +257,12 @@ def act_all(k, k_step, st, pr):
             heading[i] = wrap(heading[i] + clamp_turn(err, pr.turn_step))  # corrected while driving
         # drive one step straight ahead; a move that would overlap is not made
         h = heading[i]
-        nx = xy[0, i] + pr.step_len * math.cos(h)
-        ny = xy[1, i] + pr.step_len * math.sin(h)
+        if h != trig_h[i]:  # most robots drive straight for many steps: reuse cos/sin of an unchanged heading
+            cos_h[i] = math.cos(h)
+            sin_h[i] = math.sin(h)
+            trig_h[i] = h
+        nx = xy[0, i] + pr.step_len * cos_h[i]
+        ny = xy[1, i] + pr.step_len * sin_h[i]
         blocked, bearing = blocking_obstacle(i, nx, ny, xy, ghost, pr.radius, pr.half, pr.nest_radius)
         if not blocked:
             xy[0, i] = nx

@@ -87,6 +87,9 @@ class Params(NamedTuple):
 class State(NamedTuple):
     xy: np.ndarray  # (2, n) m: row 0 x, row 1 y (contiguous rows for the vectorised loops)
     heading: np.ndarray  # (n,) rad in [-pi, pi)
+    cos_h: np.ndarray  # (n,) cos(trig_h), a cache
+    sin_h: np.ndarray  # (n,) sin(trig_h)
+    trig_h: np.ndarray  # (n,) heading the cache was computed for (NaN: none)
     mode: np.ndarray  # (n,) int64, codes of result.STATE_NAMES
     avoid_from: np.ndarray  # (n,) int64, mode a robot was in when its avoidance began
     turn_left: np.ndarray  # (n,) rad of a committed in-place turn still to do
@@ -167,6 +170,7 @@ def initial_state(config: SimConfig, params: Params) -> State:
     heading = (starts[:, 2] + math.pi) % (2 * math.pi) - math.pi
     return State(
         xy=np.ascontiguousarray(starts[:, :2].T, dtype=np.float64), heading=heading.astype(np.float64),
+        cos_h=f(n), sin_h=f(n), trig_h=np.full(n, np.nan),
         mode=i(n), avoid_from=i(n), turn_left=f(n), aiming=np.zeros(n, dtype=np.bool_), pause_left=i(n),
         run_left=f(n), pick_left=i(n), carried=i(n), seen=np.zeros((n, T), dtype=np.uint8), seen_list=i(n, T),
         seen_cnt=i(n), scratch=i(T), bcast=i(n), S=f(2, n), V=f(2, n), W=f(2, n), cnt=i(2, n),

@@ -1,0 +1,83 @@
+"""``swarmforage animate`` and ``swarmforage show-world``: thin wrappers over :mod:`swarmforage.viz`.
+
+::
+
+    swarmforage animate run.npz --out run.mp4 [--fps 20] [--speed 30] [--size 800] [--quiet]
+    swarmforage show-world One50m --out world.png [--robots 36] [--layout CSV] [--starts CSV]
+    swarmforage show-world all --out DIR          # DIR/One50m.png ... DIR/Uniform100m.png
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..config import ConfigError
+from ..worlds import WORLDS
+from . import UsageError
+from .common import world_from_args
+
+
+def register(subparsers) -> None:
+    """Add the ``animate`` and ``show-world`` commands."""
+    p = subparsers.add_parser("animate", help="render a recording (.npz) as a GIF or MP4 video",
+                              description="Render a recording written by `swarmforage run --record` as a video. "
+                                          "Frames: ceil(duration x fps / speed), each showing the nearest earlier snapshot.")
+    p.add_argument("recording", metavar="RUN.npz", help="recording file")
+    p.add_argument("--out", required=True, metavar="VIDEO", help="output .gif or .mp4")
+    p.add_argument("--fps", type=float, default=20.0, help="video frames per second (default 20)")
+    p.add_argument("--speed", type=float, default=30.0, help="simulated seconds per video second (default 30)")
+    p.add_argument("--size", type=int, default=800, help="width = height in pixels, even (default 800)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(handler=_animate)
+
+    p = subparsers.add_parser("show-world", help="picture a world's initial state (arena, targets, start formation)",
+                              description="Draw a world like the study's Fig. 4. WORLD is a name or `all` "
+                                          "(then --out is a folder and every world is written as NAME.png).")
+    p.add_argument("world", metavar="WORLD", help=f"{', '.join(WORLDS)} or all")
+    p.add_argument("--out", required=True, metavar="PATH", help="image file (.png, .svg, .pdf), or a folder with `all`")
+    p.add_argument("--robots", type=int, default=None, help="robots in the ring formation (default 36)")
+    p.add_argument("--size", type=int, default=800, help="image height in pixels (default 800)")
+    p.add_argument("--layout", default=None, metavar="CSV", help="replace the targets with x,y rows from CSV")
+    p.add_argument("--starts", default=None, metavar="CSV", help="replace the start poses with x,y,yaw rows from CSV")
+    p.set_defaults(handler=_show_world)
+
+
+def _animate(args: argparse.Namespace) -> int:
+    from ..viz.animate import animate
+
+    info = animate(args.recording, args.out, fps=args.fps, speed=args.speed, size=args.size, progress=not args.quiet)
+    print(f"wrote {info.path}: {info.n_frames} frames, {info.width}x{info.height} px, {info.video_seconds:.1f} s of "
+          f"video at {info.fps:g} fps ({info.speed:g} simulated s per video s), rendered in {info.render_seconds:.1f} s")
+    return 0
+
+
+def _show_world(args: argparse.Namespace) -> int:
+    from ..viz.world_plot import save_world
+
+    if args.robots is not None and args.robots < 1:
+        raise UsageError(f"--robots {args.robots}: must be >= 1")
+    if not 100 <= args.size <= 4096:
+        raise UsageError(f"--size {args.size}: must be in [100, 4096] pixels")
+    names = list(WORLDS) if args.world == "all" else [args.world]
+    if args.world != "all" and args.world not in WORLDS:
+        raise ConfigError("WORLD", args.world, "must be one of " + ", ".join(WORLDS) + " or all")
+    out = Path(args.out)
+    if args.world == "all":
+        if out.suffix:
+            raise UsageError(f"--out {args.out}: with `all`, give a folder (the files are named NAME.png)")
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ConfigError("--out", args.out, f"must be a folder that can be created ({exc.strerror})") from None
+        targets = [out / f"{name}.png" for name in names]
+    else:
+        targets = [out]
+    for name, path in zip(names, targets):
+        world = world_from_args(args, name)
+        n = len(world.starts) if world.starts is not None else (args.robots or 36)
+        if world.starts is not None and args.robots is not None and args.robots != n:
+            raise UsageError(f"--robots {args.robots}: --starts holds {n} poses")
+        save_world(world, path, n_robots=n, size=args.size)
+        print(f"wrote {path}")
+    return 0
