@@ -90,7 +90,10 @@ def test_stationary_values(table):
     s2s, u2s = _grid_mesh()
     expected = u2s / (u2s + 1.0 - s2s)
     expected[(s2s == 1.0) & (u2s == 0.0)] = 1.0  # not on the grid; stationary_p_s's convention
-    np.testing.assert_allclose(table.stationary, expected, rtol=1e-15)
+    # stationary_p_s sums (1 - P_s2s) first so that P_s never exceeds 1; that differs from the
+    # left-to-right sum here by a few ulp of the denominator
+    np.testing.assert_allclose(table.stationary, expected, rtol=1e-12)
+    assert np.all(table.stationary <= 1.0)
     # pi is the fixed point of p -> p P_s2s + (1 - p) P_u2s, and the long-horizon limit
     pi = table.stationary
     np.testing.assert_allclose(pi * s2s + (1 - pi) * u2s, pi, atol=1e-15)

@@ -83,17 +83,13 @@ def register_preset(preset: DetectorPreset) -> None:
 
 
 def get_preset(name: str) -> DetectorPreset:
-    """A preset by name; user presets saved under ``~/.swarmforage/presets`` are found too."""
+    """A preset by name; presets saved by ``swarmforage vision fit --save-preset`` are found too."""
     from ..config import ConfigError
+    from .vision_presets_store import load_user_presets
 
     if name not in PRESETS:
-        try:
-            from .vision_presets_store import load_user_presets  # written by the fitting toolkit
-        except ImportError:  # pragma: no cover - toolkit absent
-            load_user_presets = None
-        if load_user_presets is not None:
-            for p in load_user_presets():
-                PRESETS.setdefault(p.name, p)
+        for p in load_user_presets():
+            PRESETS.setdefault(p.name, p)
     if name not in PRESETS:
         raise ConfigError("vision preset", name, "must be one of " + ", ".join(sorted(PRESETS)))
     return PRESETS[name]
