@@ -49,8 +49,9 @@ def test_vision_chain_long_run_rate(p_s2s, p_u2s):
     seen = 0
     for k in range(burn + N):
         update_vision(np.uint64(rng.step_key(pr.seed, k)), st.xy, st.heading, st.ghost, pr.targets, st.picked, pr.grid_nx,
-                      pr.cell, pr.half, pr.cell_start, pr.cell_items, pr.range2, pr.fov_full, pr.fov_half,
-                      pr.fov_bug, pr.p_s2s, pr.p_u2s, st.seen, st.seen_list, st.seen_cnt, st.scratch)
+                      pr.cell, pr.half, pr.cell_start, pr.cell_items, pr.range2, pr.skin, pr.fov_full, pr.fov_half,
+                      pr.fov_bug, pr.p_s2s, pr.p_u2s, st.seen, st.seen_list, st.seen_cnt, st.scratch,
+                      st.cand, st.cand_cnt, st.cand_at)
         if k >= burn:
             seen += st.seen_cnt[0]
     p = stationary_p_s(p_s2s, p_u2s)

@@ -317,8 +317,9 @@ def step(st, pr):
     ks = rng.step_key(pr.seed, k)
     if pr.use_vision and k % pr.vis_every == 0:
         update_vision(ks, st.xy, st.heading, st.ghost, pr.targets, st.picked, pr.grid_nx, pr.cell, pr.half,
-                      pr.cell_start, pr.cell_items, pr.range2, pr.fov_full, pr.fov_half, pr.fov_bug,
-                      pr.p_s2s, pr.p_u2s, st.seen, st.seen_list, st.seen_cnt, st.scratch)
+                      pr.cell_start, pr.cell_items, pr.range2, pr.skin, pr.fov_full, pr.fov_half, pr.fov_bug,
+                      pr.p_s2s, pr.p_u2s, st.seen, st.seen_list, st.seen_cnt, st.scratch, st.cand, st.cand_cnt,
+                      st.cand_at)
     if pr.use_sound:
         communicate(ks, st, pr)
     act_all(k, ks, st, pr)

@@ -30,30 +30,23 @@ def clamp_turn(err, max_step):
     return err
 
 
-@njit(cache=True, fastmath={"nnan", "nsz"}, inline="always")  # lets the exact min-reduction vectorise
-def nearest_robot_d2(i, nx, ny, xy, ghost):
-    """Smallest squared distance (m²) from the point (nx, ny) to another robot's centre (parked ones excluded)."""
-    best = 1e300
+@njit(cache=True, inline="always")
+def overlapping_robot(i, nx, ny, xy, ghost, clear2):
+    """``(j, d²)`` of the robot closest to the point (nx, ny) among those closer than ``sqrt(clear2)``.
+
+    Robot ``i`` and parked robots are skipped; ``(-1, clear2)`` when there is none. The test
+    is a branch that is almost never taken, which is faster here than a min-reduction.
+    """
+    best = clear2
+    jb = -1
     for j in range(xy.shape[1]):
         dx = xy[0, j] - nx
         dy = xy[1, j] - ny
-        d2 = dx * dx + dy * dy + ghost[j]
-        d2 = 1e300 if j == i else d2
-        best = d2 if d2 < best else best
-    return best
-
-
-@njit(cache=True)
-def robot_at_d2(i, nx, ny, xy, ghost, d2):
-    """Index of the first robot other than ``i`` at squared distance ``d2`` from (nx, ny)."""
-    for j in range(xy.shape[1]):
-        if j == i:
-            continue
-        dx = xy[0, j] - nx
-        dy = xy[1, j] - ny
-        if dx * dx + dy * dy + ghost[j] == d2:
-            return j
-    return -1
+        d2 = dx * dx + dy * dy
+        if d2 < best and j != i and ghost[j] == 0.0:
+            best = d2
+            jb = j
+    return jb, best
 
 
 @njit(cache=True, inline="always")
@@ -88,12 +81,11 @@ def blocking_obstacle(i, nx, ny, xy, ghost, radius, half, nest_radius):
         if p > pen:
             pen = p
             bearing = math.atan2(-y, -x)
-    d2 = nearest_robot_d2(i, nx, ny, xy, ghost)
     two_r = 2.0 * radius
-    if d2 < two_r * two_r:
+    j, d2 = overlapping_robot(i, nx, ny, xy, ghost, two_r * two_r)
+    if j >= 0:
         p = two_r - math.sqrt(d2)
         if p > pen:
-            j = robot_at_d2(i, nx, ny, xy, ghost, d2)
             pen = p
             bearing = math.atan2(xy[1, j] - y, xy[0, j] - x)
     return pen > 0.0, bearing

@@ -1,8 +1,8 @@
 """Vision geometry: which targets are in view, found through a uniform cell grid (SPEC §3).
 
 A target is in view when ``|t − p| ≤ range`` and its bearing relative to the heading is
-within ±FoV/2. The grid's cells are at least ``range`` wide, so the 3 × 3 cells around
-the robot's cell hold every target in range. With ``fov_wrap_bug`` (original profile) the
+within ±FoV/2. The grid's cells are at least ``range + skin`` wide, so the 3 × 3 cells
+around the robot's cell hold every target within that reach (see :func:`update_vision`). With ``fov_wrap_bug`` (original profile) the
 relative bearing is ``atan2(dy, dx) − heading`` without re-wrapping, which hides the wedge
 behind the robot where that difference leaves [−π, π].
 """
@@ -40,25 +40,61 @@ def build_grid(targets: np.ndarray, arena_side: float, cell: float):
 
 @njit(cache=True, inline="always")
 def update_vision(k_step, xy, heading, ghost, targets, picked, grid_nx, cell, half, cell_start, cell_items,
-                  range2, fov_full, fov_half, fov_bug, p_s2s, p_u2s, seen, seen_list, seen_cnt, scratch):
-    """One vision update of every robot not parked (``ghost == 0``): redraw its seen set over the targets in view."""
+                  range2, skin, fov_full, fov_half, fov_bug, p_s2s, p_u2s, seen, seen_list, seen_cnt, scratch,
+                  cand, cand_cnt, cand_at):
+    """One vision update of every robot not parked (``ghost == 0``): redraw its seen set over the targets in view.
+
+    Each robot keeps a candidate list of the targets within ``range + skin`` of the point
+    ``cand_at`` where the list was built (a Verlet list). Targets do not move, so while the
+    robot is within ``skin`` of that point every target in range is on the list; the list is
+    rebuilt from the grid when it moves farther. The answer is the same as scanning all targets.
+    """
+    reach = math.sqrt(range2) + skin
     for i in range(xy.shape[1]):
-        if ghost[i] == 0.0:
-            _update_one(i, k_step, xy, heading, targets, picked, grid_nx, cell, half, cell_start, cell_items,
-                        range2, fov_full, fov_half, fov_bug, p_s2s, p_u2s, seen, seen_list, seen_cnt, scratch)
+        if ghost[i] != 0.0:
+            continue
+        x = xy[0, i]
+        y = xy[1, i]
+        dx = x - cand_at[0, i]
+        dy = y - cand_at[1, i]
+        if not (dx * dx + dy * dy <= skin * skin):  # also true for the NaN of "never built"
+            _build_candidates(i, x, y, reach * reach, targets, picked, grid_nx, cell, half, cell_start,
+                              cell_items, cand, cand_cnt)
+            cand_at[0, i] = x
+            cand_at[1, i] = y
+        h = heading[i]
+        kr = rng.robot_key(k_step, i)
+        m = 0
+        for q in range(cand_cnt[i]):
+            t = cand[i, q]
+            if picked[t]:
+                continue
+            dx = targets[t, 0] - x
+            dy = targets[t, 1] - y
+            if dx * dx + dy * dy > range2:
+                continue
+            if fov_bug or not fov_full:
+                b = math.atan2(dy, dx)
+                rel = b - h if fov_bug else wrap(b - h)
+                if abs(rel) > fov_half:
+                    continue
+            if chain_next(seen[i, t] != 0, kr, t, p_s2s, p_u2s):
+                scratch[m] = t
+                m += 1
+        for q in range(seen_cnt[i]):
+            seen[i, seen_list[i, q]] = 0
+        for q in range(m):
+            t = scratch[q]
+            seen[i, t] = 1
+            seen_list[i, q] = t
+        seen_cnt[i] = m
 
 
-@njit(cache=True, inline="always")
-def _update_one(i, k_step, xy, heading, targets, picked, grid_nx, cell, half, cell_start, cell_items,
-                range2, fov_full, fov_half, fov_bug, p_s2s, p_u2s, seen, seen_list, seen_cnt, scratch):
-    x = xy[0, i]
-    y = xy[1, i]
-    h = heading[i]
-    kr = rng.robot_key(k_step, i)
-    cx = int((x + half) / cell)
-    cy = int((y + half) / cell)
-    cx = min(max(cx, 0), grid_nx - 1)
-    cy = min(max(cy, 0), grid_nx - 1)
+@njit(cache=True)
+def _build_candidates(i, x, y, reach2, targets, picked, grid_nx, cell, half, cell_start, cell_items, cand, cand_cnt):
+    """Robot ``i``'s candidate list: targets not picked within ``sqrt(reach2)`` of (x, y), from the 3 × 3 cells."""
+    cx = min(max(int((x + half) / cell), 0), grid_nx - 1)
+    cy = min(max(int((y + half) / cell), 0), grid_nx - 1)
     m = 0
     for gx in range(max(cx - 1, 0), min(cx + 2, grid_nx)):
         for gy in range(max(cy - 1, 0), min(cy + 2, grid_nx)):
@@ -69,20 +105,7 @@ def _update_one(i, k_step, xy, heading, targets, picked, grid_nx, cell, half, ce
                     continue
                 dx = targets[t, 0] - x
                 dy = targets[t, 1] - y
-                if dx * dx + dy * dy > range2:
-                    continue
-                if fov_bug or not fov_full:
-                    b = math.atan2(dy, dx)
-                    rel = b - h if fov_bug else wrap(b - h)
-                    if abs(rel) > fov_half:
-                        continue
-                if chain_next(seen[i, t] != 0, kr, t, p_s2s, p_u2s):
-                    scratch[m] = t
+                if dx * dx + dy * dy <= reach2:
+                    cand[i, m] = t
                     m += 1
-    for q in range(seen_cnt[i]):
-        seen[i, seen_list[i, q]] = 0
-    for q in range(m):
-        t = scratch[q]
-        seen[i, t] = 1
-        seen_list[i, q] = t
-    seen_cnt[i] = m
+    cand_cnt[i] = m

@@ -22,6 +22,7 @@ NEST_RADIUS = 0.45  # m, solid disc at the origin (SPEC §1)
 HOME_RADIUS = 1.0  # m, a robot is home when its centre is this close to the origin
 PICK_RADIUS = 0.25  # m, target within this of the robot's centre (and in front) is grabbed
 PICK_HALF_ANGLE = math.radians(30.0)  # rad, "in front": heading error below this
+VISION_SKIN = 0.5  # m; candidate lists are rebuilt after a robot moves this far (~33 steps)
 
 
 class Params(NamedTuple):
@@ -71,6 +72,7 @@ class Params(NamedTuple):
     p_s2s: float
     p_u2s: float
     range2: float  # m^2
+    skin: float  # m, margin of the vision candidate lists
     fov_full: bool
     fov_half: float  # rad
     fov_bug: bool
@@ -102,6 +104,9 @@ class State(NamedTuple):
     seen_list: np.ndarray  # (n, T) int64, first seen_cnt[i] entries are the seen targets
     seen_cnt: np.ndarray  # (n,) int64 = found
     scratch: np.ndarray  # (T,) int64 work space
+    cand: np.ndarray  # (n, T) int64 vision candidates: targets within range + skin of cand_at
+    cand_cnt: np.ndarray  # (n,) int64
+    cand_at: np.ndarray  # (2, n) m, where each candidate list was built (NaN: not yet)
     bcast: np.ndarray  # (n,) int64: 0 silent, 1 repulsion, 2 attraction
     S: np.ndarray  # (2, n) this step's noise-free sums per signal
     V: np.ndarray  # (2, n) sums of squares
@@ -132,7 +137,7 @@ def build_params(config: SimConfig, seed: int, routes: np.ndarray | None = None)
     w, sw, c, cm, v, run = config.world, config.swarm, config.controller, config.comm, config.vision, config.run
     targets = np.ascontiguousarray(resolve_targets(w), dtype=np.float64)
     T = targets.shape[0]
-    nx, cell, cstart, citems = build_grid(targets, w.arena_side, v.range_m)
+    nx, cell, cstart, citems = build_grid(targets, w.arena_side, v.range_m + VISION_SKIN)
     kind = CONTROLLER_CODES[c.kind]
     if routes is None:
         routes = np.full((sw.n_robots, 1), -2, dtype=np.int64)
@@ -153,7 +158,7 @@ def build_params(config: SimConfig, seed: int, routes: np.ndarray | None = None)
         noise_var_coef=(cm.noise_rel_std * cm.noise) ** 2, noise_x=cm.noise,
         orig_mu=cm.orig_noise_mean, orig_sd=cm.orig_noise_std, queue=cm.queue,
         use_vision=c.kind != "alns", vis_every=int(round(1.0 / (v.rate_hz * run.dt))) or 1,
-        p_s2s=v.p_s2s, p_u2s=v.p_u2s, range2=v.range_m ** 2, fov_full=v.fov_deg >= 360.0,
+        p_s2s=v.p_s2s, p_u2s=v.p_u2s, range2=v.range_m ** 2, skin=VISION_SKIN, fov_full=v.fov_deg >= 360.0,
         fov_half=math.radians(v.fov_deg) / 2.0, fov_bug=v.fov_wrap_bug,
         stop_count=min(T, int(math.ceil(run.stop_fraction * T - 1e-9))),
         max_steps=int(round(run.max_time / run.dt)), targets=targets, grid_nx=nx, cell=cell,
@@ -173,7 +178,7 @@ def initial_state(config: SimConfig, params: Params) -> State:
         cos_h=f(n), sin_h=f(n), trig_h=np.full(n, np.nan),
         mode=i(n), avoid_from=i(n), turn_left=f(n), aiming=np.zeros(n, dtype=np.bool_), pause_left=i(n),
         run_left=f(n), pick_left=i(n), carried=i(n), seen=np.zeros((n, T), dtype=np.uint8), seen_list=i(n, T),
-        seen_cnt=i(n), scratch=i(T), bcast=i(n), S=f(2, n), V=f(2, n), W=f(2, n), cnt=i(2, n),
+        seen_cnt=i(n), scratch=i(T), cand=i(n, T), cand_cnt=i(n), cand_at=np.full((2, n), np.nan), bcast=i(n), S=f(2, n), V=f(2, n), W=f(2, n), cnt=i(2, n),
         blk_sum=f(2, n), blk_var=f(2, n), blk_cnt=i(n), prev=f(2, n), curr=f(2, n), dI=f(2, n),
         nblocks=i(n), p_t=np.full(n, params.p_b), route_pos=i(n), ghost=f(n),
         picked=np.zeros(T, dtype=np.uint8), pick_time=np.full(T, np.nan), picked_by=np.full(T, -1, dtype=np.int64),
