@@ -38,7 +38,10 @@ __all__ = ["exp_neg", "EXP_NEG_MIN", "sound_sums", "filter_sample", "intensity"]
 EXP_NEG_MIN = -16.0
 
 
-@njit(cache=True)
+# "contract" lets the polynomial use fused multiply-adds (half the instructions). Each lane is
+# computed alone, so the value does not depend on the vector width; it can differ in the
+# last bit on a CPU without FMA (none that numba targets today lacks it).
+@njit(cache=True, fastmath={"contract"})
 def exp_neg(x):
     """``exp(x)`` for ``x ∈ [−16, 0]`` with only multiplies and adds, so loops over it vectorise.
 
