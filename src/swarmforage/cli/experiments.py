@@ -1,0 +1,261 @@
+"""Commands ``experiment``, ``table``, ``plot``, ``export``, ``reproduce`` and ``demo``: parse, call the API, print.
+
+Progress goes to stderr (runs done/total, runs per second, ETA); tables to stdout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+from ..config import ConfigError
+
+__all__ = ["register"]
+
+DEFAULT_STORE = "results.sqlite"
+DEMO_WORLDS = ("One50m", "Uniform50m")
+DEMO_ALGORITHMS = ("rw", "n0q1", "n100q40")
+DEMO_REPS = 5
+
+
+# --------------------------------------------------------------------------- options
+def _grid_options(p: argparse.ArgumentParser, selection: bool = False) -> None:
+    what = "select the stored runs of this grid: " if selection else ""
+    p.add_argument("--reps", type=int, default=None, help=f"{what}repetitions per grid point (default 30)")
+    p.add_argument("--worlds", default=None, metavar="W1,W2", help=f"{what}comma-separated worlds (default: the experiment's)")
+    p.add_argument("--algorithms", default=None, metavar="A1,A2",
+                   help=f"{what}comma-separated algorithm labels: rw, n0q1, n100q40, alns, nXqY (default: the experiment's)")
+    p.add_argument("--quick", action="store_true", help=f"{what}the quick variant (fewer reps, coarser grid, shorter time limit)")
+    p.add_argument("--max-time", type=float, default=None, metavar="S", help=f"{what}simulated seconds before a run is censored")
+
+
+def _executor_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--executor", default="local", choices=("local", "dask"), help="local processes (default) or Dask")
+    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="Dask scheduler address (default: a local cluster)")
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
+
+
+def _split(text: str | None) -> tuple[str, ...] | None:
+    if text is None:
+        return None
+    return tuple(s.strip() for s in text.split(",") if s.strip())
+
+
+def _options(args: argparse.Namespace):
+    from ..experiments.base import GridOptions
+
+    return GridOptions(reps=args.reps, worlds=_split(args.worlds), algorithms=_split(args.algorithms),
+                       quick=args.quick, max_time=args.max_time)
+
+
+def _selection(args: argparse.Namespace):
+    """Grid options for table/plot, or ``None`` (all stored runs) when none was given."""
+    given = any(getattr(args, k) is not None for k in ("reps", "worlds", "algorithms", "max_time")) or args.quick
+    return _options(args) if given else None
+
+
+def _executor_factory(args: argparse.Namespace):
+    from ..executors import make_executor
+
+    make_executor(args.executor, args.workers, args.scheduler)  # validate now, before any run
+    return lambda: make_executor(args.executor, args.workers, args.scheduler)
+
+
+# --------------------------------------------------------------------------- progress
+class ProgressPrinter:
+    """Prints ``name: done/total runs, x runs/s, ETA`` on stderr (in place on a terminal, else every 10 s)."""
+
+    def __init__(self, stream=None, every: float = 10.0):
+        self.stream = stream or sys.stderr
+        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
+        self.every = every
+        self._last = -math.inf
+
+    def __call__(self, p) -> None:
+        now = time.monotonic()
+        finished = p.done + p.failed >= p.total
+        if not (self.tty or finished or now - self._last >= self.every):
+            return
+        self._last = now
+        eta = "-" if not math.isfinite(p.eta) else _duration(p.eta)
+        failed = f", {p.failed} failed" if p.failed else ""
+        line = (f"{p.experiment}: {p.done}/{p.total} runs ({p.reused} already stored{failed}), "
+                f"{p.rate:.2f} runs/s, ETA {eta}")
+        if self.tty:
+            self.stream.write("\r" + line.ljust(100) + ("\n" if finished else ""))
+        else:
+            self.stream.write(line + "\n")
+        self.stream.flush()
+
+
+def _duration(seconds: float) -> str:
+    s = int(round(seconds))
+    return f"{s // 3600}h{s % 3600 // 60:02d}m" if s >= 3600 else f"{s // 60}m{s % 60:02d}s"
+
+
+def _finish(report) -> int:
+    for msg in report.errors:
+        print(f"swarmforage experiment: run failed: {msg}", file=sys.stderr)
+    if report.interrupted:
+        print(f"swarmforage experiment: interrupted; {report.reused + report.added} of {report.total} runs are stored, "
+              "rerun the same command to continue", file=sys.stderr)
+        return 130
+    if report.failed:
+        print(f"swarmforage experiment: {report.failed} runs failed (not stored; a rerun retries them)", file=sys.stderr)
+        return 1
+    return 0
+
+
+# --------------------------------------------------------------------------- handlers
+def _cmd_experiment(args: argparse.Namespace) -> int:
+    from ..experiments.registry import resolve_experiment
+    from ..experiments.sweep import run_sweep
+    from ..store import open_store
+
+    experiment = resolve_experiment(args.name)
+    options = _options(args)
+    experiment.resolve(options)  # reject bad options before opening anything
+    factory = _executor_factory(args)
+    with open_store(args.store) as store:
+        report = run_sweep(experiment, store, factory(), options, progress=ProgressPrinter())
+    return _finish(report)
+
+
+def _table_of(args: argparse.Namespace):
+    from ..experiments.registry import resolve_experiment
+    from ..experiments.tables import select_runs
+    from ..store import open_store
+
+    experiment = resolve_experiment(args.name)
+    selection = _selection(args)
+    with open_store(args.store, readonly=True) as store:
+        runs = select_runs(experiment, store, selection)
+    if not runs:
+        raise ConfigError("--store", args.store, f"holds no runs of {experiment.name} for these options "
+                                                 f"(run: swarmforage experiment {args.name} --store {args.store})")
+    return experiment, experiment.table(runs)
+
+
+def _cmd_table(args: argparse.Namespace) -> int:
+    _, tab = _table_of(args)
+    sys.stdout.write(tab.to_json() + "\n" if args.json else tab.to_text())
+    return 0
+
+
+def _cmd_plot(args: argparse.Namespace) -> int:
+    from ..experiments.figures import FIGURE_FORMATS, save_figure
+
+    if Path(args.out).suffix.lower() not in FIGURE_FORMATS:
+        raise ConfigError("--out", args.out, "must end in " + ", ".join(FIGURE_FORMATS))
+    experiment, tab = _table_of(args)
+    path = save_figure(experiment.plot(tab), args.out)
+    print(f"wrote {path}", file=sys.stderr)
+    return 0
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from ..store import export_runs, open_store
+
+    with open_store(args.store, readonly=True) as store:
+        n = export_runs(store, args.out, args.format, args.experiment)
+    print(f"wrote {n} runs to {args.out}", file=sys.stderr)
+    return 0
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from ..experiments.registry import names
+    from ..experiments.reproduce import reproduce
+
+    chosen = _split(args.experiments) or None
+    if chosen:
+        for n in chosen:
+            if n not in names():
+                raise ConfigError("--experiments", n, "must be among " + ", ".join(names()))
+    path = reproduce(args.out, _executor_factory(args), quick=args.quick, store=args.store, experiments=chosen,
+                     progress=ProgressPrinter(), reps=args.reps, max_time=args.max_time)
+    print(f"wrote {path}", file=sys.stderr)
+    return 0
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from ..experiments.base import GridOptions
+    from ..experiments.figures import save_figure
+    from ..experiments.registry import get
+    from ..experiments.sweep import run_sweep
+    from ..experiments.tables import select_runs
+    from ..store import open_store
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    experiment = get("foraging")
+    options = GridOptions(reps=DEMO_REPS, worlds=DEMO_WORLDS, algorithms=DEMO_ALGORITHMS)
+    store_path = out / "demo.sqlite"
+    print(f"demo: foraging experiment, {', '.join(DEMO_ALGORITHMS)} on {', '.join(DEMO_WORLDS)}, "
+          f"{DEMO_REPS} repetitions; ledger {store_path}", file=sys.stderr)
+    factory = _executor_factory(args)
+    with open_store(store_path) as store:
+        report = run_sweep(experiment, store, factory(), options, progress=ProgressPrinter())
+        code = _finish(report)
+        if code:
+            return code
+        tab = experiment.table(select_runs(experiment, store, options))
+    sys.stdout.write(tab.to_text())
+    fig = save_figure(experiment.plot(tab), out / "demo_foraging.png")
+    print(f"wrote {fig}", file=sys.stderr)
+    return 0
+
+
+# --------------------------------------------------------------------------- registration
+def register(subparsers) -> None:
+    """Add this module's commands to the ``swarmforage`` parser."""
+    p = subparsers.add_parser("experiment", help="run (or continue) an experiment of the study or a user TOML sweep",
+                              description="Run every run of the experiment that the store does not hold yet. "
+                                          "Ctrl-C stops cleanly; rerunning the command continues.")
+    p.add_argument("name", metavar="NAME", help="gains, queue, foraging, robustness, scalability, vision-foraging, "
+                                                "vision-1d, or a user experiment .toml file")
+    _grid_options(p)
+    p.add_argument("--store", default=DEFAULT_STORE, help=f"results ledger (SQLite; default {DEFAULT_STORE})")
+    _executor_options(p)
+    p.set_defaults(handler=_cmd_experiment)
+
+    p = subparsers.add_parser("table", help="print an experiment's table from a store")
+    p.add_argument("name", metavar="NAME")
+    p.add_argument("--store", default=DEFAULT_STORE)
+    p.add_argument("--json", action="store_true", help="JSON instead of text (all parts, all rows)")
+    _grid_options(p, selection=True)
+    p.set_defaults(handler=_cmd_table)
+
+    p = subparsers.add_parser("plot", help="draw an experiment's figure from a store")
+    p.add_argument("name", metavar="NAME")
+    p.add_argument("--store", default=DEFAULT_STORE)
+    p.add_argument("--out", required=True, help="figure file: .png, .pdf or .svg")
+    _grid_options(p, selection=True)
+    p.set_defaults(handler=_cmd_plot)
+
+    p = subparsers.add_parser("export", help="export a store's runs to Parquet or CSV")
+    p.add_argument("--store", default=DEFAULT_STORE)
+    p.add_argument("--format", default="parquet", choices=("parquet", "csv"))
+    p.add_argument("--out", required=True)
+    p.add_argument("--experiment", default=None, help="only this experiment's runs (its store namespace)")
+    p.set_defaults(handler=_cmd_export)
+
+    p = subparsers.add_parser("reproduce", help="run every experiment, write figures, tables and a report")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--quick", action="store_true", help="the quick variant of every experiment (< 20 min on 2 cores)")
+    p.add_argument("--reps", type=int, default=None, help="repetitions per grid point (default: each experiment's)")
+    p.add_argument("--max-time", type=float, default=None, metavar="S",
+                   help="simulated seconds per run for every experiment (default: each experiment's)")
+    p.add_argument("--store", default=None, help="ledger (default OUT/results.sqlite)")
+    p.add_argument("--experiments", default=None, metavar="E1,E2", help="only these experiments")
+    _executor_options(p)
+    p.set_defaults(handler=_cmd_reproduce)
+
+    if "demo" not in subparsers.choices:  # another command group may still define its own demo
+        p = subparsers.add_parser("demo", help="the foraging experiment for RW, N0-Q1, N100-Q40 on One50m and "
+                                               "Uniform50m, 5 repetitions, then its table and figure")
+        p.add_argument("--out", default="out/demo", help="folder for the ledger and the figure (default out/demo)")
+        _executor_options(p)
+        p.set_defaults(handler=_cmd_demo)

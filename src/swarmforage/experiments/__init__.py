@@ -1,0 +1,12 @@
+"""The study's experiments (SPEC §8) as data, and the machinery that runs them.
+
+``registry`` names them (gains, queue, foraging, robustness, scalability, vision-foraging,
+vision-1d); each has its own module with its grid, normalisation, table and figure; ``user``
+builds one from TOML; ``sweep`` runs what the store lacks; ``reproduce`` runs them all and
+writes the report. Importing this package imports no kernel and no plotting library.
+"""
+
+from .base import Experiment, GridOptions
+from .registry import get, names, resolve_experiment
+
+__all__ = ["Experiment", "GridOptions", "get", "names", "resolve_experiment"]
