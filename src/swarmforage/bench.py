@@ -56,17 +56,20 @@ def run_bench(cores: int = 1, seconds: float = 10.0, log=None) -> dict:
     if cores == 1:
         results = [_worker(0, 1, seconds)]
     else:
+        from .executors import WORKER_ENV  # one numba and one BLAS thread per worker, as in sweeps
+
         ctx = mp.get_context("spawn")
-        env_threads = os.environ.get("NUMBA_NUM_THREADS")
-        os.environ["NUMBA_NUM_THREADS"] = "1"
+        saved = {k: os.environ.get(k) for k in WORKER_ENV}
+        os.environ.update(WORKER_ENV)
         try:
             with cf.ProcessPoolExecutor(max_workers=cores, mp_context=ctx) as pool:
                 results = list(pool.map(_worker, range(cores), [cores] * cores, [seconds] * cores))
         finally:
-            if env_threads is None:
-                os.environ.pop("NUMBA_NUM_THREADS", None)
-            else:
-                os.environ["NUMBA_NUM_THREADS"] = env_threads
+            for k, v in saved.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
     steps = sum(r[0] for r in results)
     sims = sum(r[1] for r in results)
     wall = max(r[2] for r in results)

@@ -253,9 +253,8 @@ def register(subparsers) -> None:
     _executor_options(p)
     p.set_defaults(handler=_cmd_reproduce)
 
-    if "demo" not in subparsers.choices:  # another command group may still define its own demo
-        p = subparsers.add_parser("demo", help="the foraging experiment for RW, N0-Q1, N100-Q40 on One50m and "
-                                               "Uniform50m, 5 repetitions, then its table and figure")
-        p.add_argument("--out", default="out/demo", help="folder for the ledger and the figure (default out/demo)")
-        _executor_options(p)
-        p.set_defaults(handler=_cmd_demo)
+    p = subparsers.add_parser("demo", help="the foraging experiment for RW, N0-Q1, N100-Q40 on One50m and "
+                                           "Uniform50m, 5 repetitions, then its table and figure")
+    p.add_argument("--out", default="out/demo", help="folder for the ledger and the figure (default out/demo)")
+    _executor_options(p)
+    p.set_defaults(handler=_cmd_demo)
