@@ -34,6 +34,31 @@ def first_call(cache_dir: str) -> tuple[float, float]:
     return wall, cpu
 
 
+SCALAR = """
+import time
+from numba import njit
+@njit(cache=False)
+def chain(n):
+    s = 0.0
+    x = 1.0
+    for i in range(n):
+        x = x * 1.0000001 + 1e-9
+        s += x
+    return s
+chain(10)
+t = time.perf_counter(); chain(10**9); print(time.perf_counter() - t)
+"""
+
+
+def machine_scaling() -> tuple[float, float]:
+    """Seconds of a scalar numba loop alone, and each of two copies run at once."""
+    run = lambda: subprocess.Popen([sys.executable, "-c", SCALAR], stdout=subprocess.PIPE, text=True)  # noqa: E731
+    alone = float(run().communicate()[0])
+    a, b = run(), run()
+    together = max(float(a.communicate()[0]), float(b.communicate()[0]))
+    return alone, together
+
+
 def breakdown() -> list[tuple[str, float]]:
     from swarmforage import SimConfig, simulate
 
@@ -68,6 +93,9 @@ def main() -> None:
         b = json.loads(out.stdout)
         print(f"bench --cores {cores}        : {b['robot_steps_per_s'] / 1e6:6.2f} M robot-steps/s, "
               f"{b['sims_per_hour']:8.0f} sims/h, gain search {b['gain_search_hours']:6.1f} h")
+    alone, together = machine_scaling()
+    print(f"machine: scalar loop {alone:.2f} s alone, {together:.2f} s each with two at once "
+          f"-> 2 processes give {2 * alone / together:.2f}x")
     print("time per step (CPU, best of 3 x 3 runs, 36 robots):")
     for name, us in breakdown():
         print(f"  {name:34s} {us:6.1f} us")

@@ -91,7 +91,7 @@ def _search(args: argparse.Namespace):
     from ..planning import PlanCache, plan
 
     problem = _problem(args, 36 if args.robots is None else args.robots)
-    progress = None if args.quiet else _ProgressPrinter()
+    progress = None if args.quiet else PlanProgress()
     if args.no_cache:
         result = plan(problem, iterations=args.iterations, seed=args.seed, progress=progress)
     else:
@@ -135,7 +135,7 @@ def _summary(out: dict, args: argparse.Namespace) -> None:
         print(f"  wrote {args.out}")
 
 
-class _ProgressPrinter:
+class PlanProgress:
     """Progress on stderr: at most once a second, carriage-return lines on a terminal."""
 
     def __init__(self, every_s: float = 1.0):

@@ -134,7 +134,16 @@ def cmd_run(args) -> int:
     record_every = args.record_every if args.record else None
     if args.record:
         _check_writable(args.record)
-    result = simulate(config, args.seed, record_every=record_every, progress=progress)
+    routes = None
+    if config.controller.kind == "alns":  # plan first (cached), showing the planner's progress
+        from ..planning import routes_for
+        from .plan import PlanProgress
+
+        printer = None if args.json else PlanProgress()
+        routes = routes_for(config, progress=printer)
+        if printer is not None:
+            printer.finish()
+    result = simulate(config, args.seed, record_every=record_every, progress=progress, routes=routes)
     if args.record:
         from ..recording import save
 
@@ -142,7 +151,8 @@ def cmd_run(args) -> int:
     if args.json:
         print(result.to_json())
         return 0
-    sys.stderr.write("\n")
+    if sys.stderr.isatty():
+        sys.stderr.write("\n")
     t90 = f"{result.t_90:.1f} s" if result.t_90 is not None else "not reached (censored)"
     print(f"{config.label} on {config.world.name}, {config.swarm.n_robots} robots, seed {args.seed}")
     print(f"  t_90      {t90}")
@@ -168,15 +178,16 @@ def _check_writable(path: str) -> None:
 
 def _live_progress(config: SimConfig):
     """A progress callback that rewrites one stderr line: picked, simulated time, speed."""
-    n = config.swarm.n_robots
+    tty = sys.stderr.isatty()
 
     def show(p) -> None:
         rate = p.sim_time / p.wall_time if p.wall_time > 0 else 0.0
-        sys.stderr.write(f"\r  picked {p.picked:4d}/{p.stop_count}  t = {p.sim_time:8.1f} s  "
-                         f"{rate:8.0f}x real time  {p.robot_steps / max(p.wall_time, 1e-9) / 1e6:6.2f} M robot-steps/s")
+        line = (f"  picked {p.picked:4d}/{p.stop_count}  t = {p.sim_time:8.1f} s  "
+                f"{rate:8.0f}x real time  {p.robot_steps / max(p.wall_time, 1e-9) / 1e6:6.2f} M robot-steps/s")
+        sys.stderr.write(("\r" + line) if tty else (line + "\n"))
         sys.stderr.flush()
 
-    return show if n else None
+    return show
 
 
 def cmd_worlds(args) -> int:

@@ -44,16 +44,17 @@ def routes_array(routes: Routes) -> np.ndarray:
     return out
 
 
-def routes_for(config: SimConfig, cache: PlanCache | None = None) -> np.ndarray:
+def routes_for(config: SimConfig, cache: PlanCache | None = None, progress=None) -> np.ndarray:
     """Plan (or fetch from the cache) the routes of ``config`` and pack them for the kernel.
 
     The plan collects ``k`` targets (:func:`plan_targets`) with
     ``controller.plan_iterations`` ALNS iterations and seed ``controller.plan_seed``, for
     ``swarm.n_robots`` robots from ``resolve_starts(world, n)`` to the targets of
     ``resolve_targets(world)``, capacity ``swarm.capacity``, speed ``swarm.speed`` and
-    service ``controller.pick_time``. See :func:`routes_array` for the array.
+    service ``controller.pick_time``. See :func:`routes_array` for the array. ``progress``
+    is passed to the planner on a cache miss (see :func:`~swarmforage.planning.plan`).
     """
     problem = problem_from_config(config)
     c = config.controller
-    result = (cache or default_cache()).get(problem, c.plan_iterations, c.plan_seed)
+    result = (cache or default_cache()).get(problem, c.plan_iterations, c.plan_seed, progress=progress)
     return routes_array(result.routes)
