@@ -24,13 +24,12 @@ The study's notations parse both ways: gains ``A4m100d-R1m10d`` (:func:`parse_ga
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import json
 import math
 import re
 import tomllib
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 

@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 import zipfile
 import zlib
 from dataclasses import dataclass
@@ -44,6 +43,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .atomic import atomic_write
 from .config import ConfigError, SimConfig
 from .result import SIGNAL_NAMES, STATE_NAMES
 
@@ -213,15 +213,9 @@ def save(recording: Recording, path: str | os.PathLike) -> Path:
         **{name: np.asarray(getattr(recording, name)) for name in _FRAME_DTYPES},
         "targets": np.asarray(recording.targets, dtype=np.float64),
     }
-    tmp = None
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
-        with os.fdopen(fd, "wb") as fh:
-            np.savez_compressed(fh, **payload)
-        os.replace(tmp, out)
+        atomic_write(out, lambda fh: np.savez_compressed(fh, **payload))
     except OSError as exc:
-        if tmp is not None and os.path.exists(tmp):
-            os.unlink(tmp)
         raise ConfigError("recording file", str(path), f"must be a writable path ({exc.strerror or exc})") from None
     return out
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
 
 from ..config import ConfigError, SimConfig, parse_comm, parse_gains
 from ..worlds import WORLDS

@@ -33,14 +33,13 @@ from __future__ import annotations
 
 import csv
 import io
-import os
 import re
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from ..atomic import atomic_write
 from ..config import ConfigError
 from .problem import NEST, Routes
 
@@ -54,23 +53,9 @@ COORD_TOLERANCE_M = 1e-3
 
 
 def atomic_write_text(path: str | Path, text: str) -> None:
-    """Write ``text`` to ``path`` so that readers see the old file or the whole new one.
-
-    Writes a temporary file in the same folder, then ``os.replace`` (atomic on POSIX and
-    Windows), so parallel workers never read a half-written file.
-    """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            fh.write(text)
-        os.chmod(tmp, 0o644)  # mkstemp makes 0600 files; a shared plan cache must be readable
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    """Write ``text`` to ``path`` atomically (see :func:`swarmforage.atomic.atomic_write`), so
+    parallel workers never read a half-written file."""
+    atomic_write(path, lambda fh: fh.write(text), binary=False)
 
 
 # --------------------------------------------------------------------------- our CSV
