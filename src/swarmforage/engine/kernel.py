@@ -37,53 +37,56 @@ ROUTE_END = -2  # route entry: plan finished
 
 
 @njit(cache=True)
-def begin_avoidance(i, rel, kr, st, pr):
+def begin_avoidance(i, rel, kr, mode, avoid_from, aiming, turn_left, pause_left, run_left, every_bump, route_following,
+                    abandon_p, pause_steps, escape_min, escape_max):
     """An obstacle touched robot ``i``'s front half at relative bearing ``rel`` (SPEC §5.1).
 
     Paper (``escape_every_bump``): turn (:func:`avoidance_turn`), then a straight run of
     U[escape_min, escape_max] m. Original: the run only when homing or when an acquiring
     robot abandons its target (probability ``abandon_p``); otherwise an acquiring robot
-    ignores the bump and a searching one only turns.
+    ignores the bump and a searching one only turns. (Arrays and scalars are passed one by
+    one: a function taking the whole state or parameter tuple costs seconds of compilation.)
     """
-    m = st.mode[i]
-    origin = st.avoid_from[i] if m == AVOID else m
+    m = mode[i]
+    origin = avoid_from[i] if m == AVOID else m
     full = True
-    if not pr.escape_every_bump:
-        if origin == ACQUIRE and pr.kind != ALNS:
-            if rng.uniform(kr, rng.AVOID, 3) >= pr.abandon_p:
+    if not every_bump:
+        if origin == ACQUIRE and not route_following:
+            if rng.uniform(kr, rng.AVOID, 3) >= abandon_p:
                 return
         elif origin == SEARCH:
             full = False
     turn = avoidance_turn(rel, rng.uniform(kr, rng.AVOID, 0), rng.uniform(kr, rng.AVOID, 1))
-    st.mode[i] = AVOID
-    st.avoid_from[i] = origin
-    st.aiming[i] = False
-    st.turn_left[i] = turn
-    if pr.pause_steps > 0:
-        st.pause_left[i] = pr.pause_steps
-    st.run_left[i] = pr.escape_min + (pr.escape_max - pr.escape_min) * rng.uniform(kr, rng.AVOID, 2) if full else 0.0
+    mode[i] = AVOID
+    avoid_from[i] = origin
+    aiming[i] = False
+    turn_left[i] = turn
+    if pause_steps > 0:
+        pause_left[i] = pause_steps
+    run_left[i] = escape_min + (escape_max - escape_min) * rng.uniform(kr, rng.AVOID, 2) if full else 0.0
 
 
 @njit(cache=True)
-def grab(i, t, k, st, pr):
+def grab(i, t, k, picked, pick_time, picked_by, counters, carried, picks, seen, seen_list, seen_cnt, mode,
+         pick_left, aiming, dt, pick_steps):
     """Robot ``i`` picks target ``t`` in step ``k``: the target leaves the arena and counts at ``(k+1)·dt``."""
-    st.picked[t] = 1
-    st.pick_time[t] = (k + 1) * pr.dt
-    st.picked_by[t] = i
-    st.counters[1] += 1
-    st.carried[i] += 1
-    st.picks[i] += 1
-    if st.seen[i, t] != 0:  # it knows it took it
-        st.seen[i, t] = 0
-        c = st.seen_cnt[i]
+    picked[t] = 1
+    pick_time[t] = (k + 1) * dt
+    picked_by[t] = i
+    counters[1] += 1
+    carried[i] += 1
+    picks[i] += 1
+    if seen[i, t] != 0:  # it knows it took it
+        seen[i, t] = 0
+        c = seen_cnt[i]
         for q in range(c):
-            if st.seen_list[i, q] == t:
-                st.seen_list[i, q] = st.seen_list[i, c - 1]
+            if seen_list[i, q] == t:
+                seen_list[i, q] = seen_list[i, c - 1]
                 break
-        st.seen_cnt[i] = c - 1
-    st.mode[i] = PICK
-    st.pick_left[i] = pr.pick_steps
-    st.aiming[i] = False
+        seen_cnt[i] = c - 1
+    mode[i] = PICK
+    pick_left[i] = pick_steps
+    aiming[i] = False
 
 
 @njit(cache=True, inline="always")
@@ -240,7 +243,8 @@ def act_all(k, k_step, st, pr):
             err = wrap(math.atan2(dy, dx) - heading[i])
             if goal >= 0 and dx * dx + dy * dy <= pr.pick_radius * pr.pick_radius and abs(err) < pr.pick_half_angle:
                 if picked[goal] == 0:
-                    grab(i, goal, k, st, pr)
+                    grab(i, goal, k, picked, st.pick_time, st.picked_by, counters, carried, st.picks, st.seen,
+                         seen_list, seen_cnt, mode, pick_left, aiming, pr.dt, pr.pick_steps)
                     if pr.kind == ALNS:
                         route_pos[i] += 1
                 # else: taken by another robot; wait here for the next vision update
@@ -275,7 +279,9 @@ def act_all(k, k_step, st, pr):
         else:
             rel = wrap(bearing - h)
             if abs(rel) <= 0.5 * math.pi:  # bumped: obstacle on the front half
-                begin_avoidance(i, rel, kr, st, pr)
+                begin_avoidance(i, rel, kr, mode, st.avoid_from, aiming, turn_left, pause_left, run_left,
+                                pr.escape_every_bump, pr.kind == ALNS, pr.abandon_p, pr.pause_steps, pr.escape_min,
+                                pr.escape_max)
 
 
 @njit(cache=True, inline="always")
