@@ -38,7 +38,7 @@ def build_grid(targets: np.ndarray, arena_side: float, cell: float):
     return nx, float(cell), start, order.astype(np.int64)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def update_vision(k_step, xy, heading, ghost, targets, picked, grid_nx, cell, half, cell_start, cell_items,
                   range2, skin, fov_full, fov_half, fov_bug, p_s2s, p_u2s, seen, seen_list, seen_cnt, scratch,
                   cand, cand_cnt, cand_at):

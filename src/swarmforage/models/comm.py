@@ -65,7 +65,7 @@ def intensity(d, A0=299.18, alpha=0.12, Ae=48.18):
     return A0 * np.exp(-alpha * np.asarray(d, dtype=float)) + Ae
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def sound_sums(xy, bcast, A0, Ae, alpha, use_exact_exp, S, V, cnt):
     """Per signal and listener: ``S[k,i] = Σ_j A_ij``, ``V[k,i] = Σ_j A_ij²``, ``cnt[k,i]`` sources.
 
@@ -123,7 +123,7 @@ def term_variance_original(xy, bcast, A0, Ae, alpha, noise_x, mu, sd, k_step, W)
             W[b - 1, i] += s * s * a * a
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def filter_sample(S, var, queue, k_step, blk_sum, blk_var, blk_cnt, prev, curr, dI, nblocks):
     """Add this step's sample of both signals for every listener; close blocks every ``queue`` steps.
 
