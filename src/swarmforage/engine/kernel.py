@@ -11,10 +11,13 @@ Per step (SPEC §3–5), in this order:
 Every random draw is a counter-based function of (seed, step, robot, purpose, index)
 (:mod:`.rng`), so the result depends on the seed alone.
 
-Performance note: numba passes each array argument with reference counting, so the
-per-robot hot path (:func:`act_all`) keeps its state updates in one loop body and calls
-only helpers with scalar arguments or a couple of arrays; rare events (a bump, a grab) have
-their own functions.
+Performance note: numba reference-counts every array passed to a function that is not
+inlined, and every array read from the state tuple inside a loop. So the phases that take
+the whole state (:func:`step`, :func:`act_all`, :func:`communicate`) are inlined into
+:func:`run_until` and bind the arrays they use to locals once; the per-robot loop of
+:func:`act_all` calls only helpers with scalar arguments or inlined ones; phases run once per
+step with explicit arrays (vision, sound sums, filter) and rare events (a bump, a grab) are
+ordinary calls, which keeps compilation short (docs/performance.md).
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ import math
 
 from numba import njit
 
+from ..controllers import CONTROLLER_CODES
 from ..controllers.avoidance import avoidance_turn
 from ..controllers.repatt import (ACQUIRE, AVOID, HOME, PARKED, PICK, SEARCH, broadcast_signal,
                                   tumble_probability)
@@ -31,7 +35,7 @@ from . import rng
 from .motion import blocking_obstacle, clamp_turn, wrap
 from .perception import update_vision
 
-RW, REPATT, ALNS = 0, 1, 2
+ALNS = CONTROLLER_CODES["alns"]
 NEST_STOP = -1  # route entry: go to the nest
 ROUTE_END = -2  # route entry: plan finished
 
