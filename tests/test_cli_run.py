@@ -86,3 +86,14 @@ def test_bench_json(capsys):
     assert main(["bench", "--seconds", "0.5", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["cores"] == 1 and out["sims"] >= 1 and out["robot_steps_per_s"] > 0
+
+
+def test_bench_two_cores_json(capsys):
+    assert main(["bench", "--cores", "2", "--seconds", "0.5", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["cores"] == 2 and out["sims"] >= 2 and out["robot_steps"] > 0
+
+
+def test_bench_rejects_bad_cores():
+    r = cli("bench", "--cores", "0")
+    assert r.returncode == 2 and "--cores = 0" in r.stderr
