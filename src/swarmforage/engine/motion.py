@@ -34,12 +34,24 @@ def clamp_turn(err, max_step):
 def overlapping_robot(i, nx, ny, xy, ghost, clear2):
     """``(j, d²)`` of the robot closest to the point (nx, ny) among those closer than ``sqrt(clear2)``.
 
-    Robot ``i`` and parked robots are skipped; ``(-1, clear2)`` when there is none. The test
-    is a branch that is almost never taken, which is faster here than a min-reduction.
+    Robot ``i`` and parked robots (``ghost = 1e30``) are skipped; ``(-1, clear2)`` when there
+    is none. A first pass only counts the robots within reach — an integer sum, which
+    vectorises — and the search for the closest runs only when there is one (rarely).
     """
+    n = xy.shape[1]
+    hits = 0
+    for j in range(n):
+        dx = xy[0, j] - nx
+        dy = xy[1, j] - ny
+        hits += 1 if dx * dx + dy * dy + ghost[j] < clear2 else 0
+    dx = xy[0, i] - nx
+    dy = xy[1, i] - ny
+    hits -= 1 if dx * dx + dy * dy + ghost[i] < clear2 else 0
     best = clear2
     jb = -1
-    for j in range(xy.shape[1]):
+    if hits == 0:
+        return jb, best
+    for j in range(n):
         dx = xy[0, j] - nx
         dy = xy[1, j] - ny
         d2 = dx * dx + dy * dy
