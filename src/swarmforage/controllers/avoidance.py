@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from ..engine.jit import kernel_jit
 
 _DEG = math.pi / 180.0
 
 
-@njit(cache=True)
+@kernel_jit
 def avoidance_turn(rel_bearing, u_side, u_angle):
     """Turn (rad, + = left) for an obstacle at ``rel_bearing`` (rad, relative to the heading, + = left).
 

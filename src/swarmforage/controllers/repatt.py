@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from numba import njit
+from ..engine.jit import kernel_jit
 
 # Mode codes shared with the kernel (= indices of result.STATE_NAMES).
 SEARCH, ACQUIRE, HOME, AVOID, PICK, PARKED = 0, 1, 2, 3, 4, 5
@@ -10,7 +10,7 @@ SILENT, REPULSION, ATTRACTION = 0, 1, 2
 RULE_PAPER, RULE_ORIGINAL = 0, 1
 
 
-@njit(cache=True)
+@kernel_jit
 def broadcast_signal(rule, mode, avoid_from, found, cap_left):
     """Signal a robot broadcasts this step: 0 silent, 1 repulsion, 2 attraction.
 
@@ -37,7 +37,7 @@ def broadcast_signal(rule, mode, avoid_from, found, cap_left):
     return SILENT
 
 
-@njit(cache=True)
+@kernel_jit
 def tumble_probability(p_b, dI_r, dI_a, heard_r, heard_a, a_m, a_d, r_m, r_d):
     """``P_t = min(1, P_b·G_r·G_a)`` (Algorithm 1).
 

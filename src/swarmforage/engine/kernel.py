@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from .jit import kernel_jit
 
 from ..controllers import CONTROLLER_CODES
 from ..controllers.avoidance import avoidance_turn
@@ -40,7 +40,7 @@ NEST_STOP = -1  # route entry: go to the nest
 ROUTE_END = -2  # route entry: plan finished
 
 
-@njit(cache=True)
+@kernel_jit
 def begin_avoidance(i, rel, kr, mode, avoid_from, aiming, turn_left, pause_left, run_left, every_bump, route_following,
                     abandon_p, pause_steps, escape_min, escape_max):
     """An obstacle touched robot ``i``'s front half at relative bearing ``rel`` (SPEC §5.1).
@@ -70,7 +70,7 @@ def begin_avoidance(i, rel, kr, mode, avoid_from, aiming, turn_left, pause_left,
     run_left[i] = escape_min + (escape_max - escape_min) * rng.uniform(kr, rng.AVOID, 2) if full else 0.0
 
 
-@njit(cache=True)
+@kernel_jit
 def grab(i, t, k, picked, pick_time, picked_by, counters, carried, picks, seen, seen_list, seen_cnt, mode,
          pick_left, aiming, dt, pick_steps):
     """Robot ``i`` picks target ``t`` in step ``k``: the target leaves the arena and counts at ``(k+1)·dt``."""
@@ -93,7 +93,7 @@ def grab(i, t, k, picked, pick_time, picked_by, counters, carried, picks, seen, 
     aiming[i] = False
 
 
-@njit(cache=True, inline="always")
+@kernel_jit(inline="always")
 def nearest_seen(i, xy, targets, seen_list, seen_cnt):
     """Index of the nearest target in robot ``i``'s seen set."""
     best = 1e300
@@ -111,7 +111,7 @@ def nearest_seen(i, xy, targets, seen_list, seen_cnt):
     return tb
 
 
-@njit(cache=True, inline="always")
+@kernel_jit(inline="always")
 def act_all(k, k_step, st, pr):
     """Decision and motion of every robot for step ``k`` (Algorithm 1), in index order."""
     xy = st.xy
@@ -288,7 +288,7 @@ def act_all(k, k_step, st, pr):
                                 pr.escape_max)
 
 
-@njit(cache=True, inline="always")
+@kernel_jit(inline="always")
 def communicate(k_step, st, pr):
     """Phases 1–2: who broadcasts what, what each robot hears, one filter sample each (SPEC §4)."""
     n = pr.n
@@ -320,7 +320,7 @@ def communicate(k_step, st, pr):
                   st.nblocks)
 
 
-@njit(cache=True, inline="always")
+@kernel_jit(inline="always")
 def step(st, pr):
     """Advance the whole swarm by one time step ``dt``."""
     k = st.counters[0]
@@ -336,7 +336,7 @@ def step(st, pr):
     st.counters[0] = k + 1
 
 
-@njit(cache=True)
+@kernel_jit
 def run_until(st, pr, step_limit):
     """Step until ``stop_count`` targets are picked or ``step_limit`` steps are done; returns the step count."""
     while st.counters[0] < step_limit and st.counters[1] < pr.stop_count:

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from .jit import kernel_jit
 
 PI = math.pi
 TWO_PI = 2.0 * math.pi
 
 
-@njit(cache=True)
+@kernel_jit
 def wrap(a):
     """Angle wrapped to [−π, π) by adding or subtracting 2π (exact for the small angles of a step)."""
     while a >= PI:
@@ -20,7 +20,7 @@ def wrap(a):
     return a
 
 
-@njit(cache=True)
+@kernel_jit
 def clamp_turn(err, max_step):
     """The rotation (rad) toward ``err`` that a robot can make in one step: ``sign(err)·min(|err|, max_step)``."""
     if err > max_step:
@@ -30,7 +30,7 @@ def clamp_turn(err, max_step):
     return err
 
 
-@njit(cache=True, inline="always")
+@kernel_jit(inline="always")
 def overlapping_robot(i, nx, ny, xy, ghost, clear2):
     """``(j, d²)`` of the robot closest to the point (nx, ny) among those closer than ``sqrt(clear2)``.
 
@@ -61,7 +61,7 @@ def overlapping_robot(i, nx, ny, xy, ghost, clear2):
     return jb, best
 
 
-@njit(cache=True, inline="always")
+@kernel_jit(inline="always")
 def blocking_obstacle(i, nx, ny, xy, ghost, radius, half, nest_radius):
     """Whether robot ``i`` at the proposed centre (nx, ny) would overlap a wall, the nest or a robot.
 

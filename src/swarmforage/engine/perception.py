@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from .jit import kernel_jit
 
 from ..models.vision import chain_next
 from . import rng
@@ -38,7 +38,7 @@ def build_grid(targets: np.ndarray, arena_side: float, cell: float):
     return nx, float(cell), start, order.astype(np.int64)
 
 
-@njit(cache=True)
+@kernel_jit
 def update_vision(k_step, xy, heading, ghost, targets, picked, grid_nx, cell, half, cell_start, cell_items,
                   range2, skin, fov_full, fov_half, fov_bug, p_s2s, p_u2s, seen, seen_list, seen_cnt, scratch,
                   cand, cand_cnt, cand_at):
@@ -90,7 +90,7 @@ def update_vision(k_step, xy, heading, ghost, targets, picked, grid_nx, cell, ha
         seen_cnt[i] = m
 
 
-@njit(cache=True)
+@kernel_jit
 def _build_candidates(i, x, y, reach2, targets, picked, grid_nx, cell, half, cell_start, cell_items, cand, cand_cnt):
     """Robot ``i``'s candidate list: targets not picked within ``sqrt(reach2)`` of (x, y), from the 3 × 3 cells."""
     cx = min(max(int((x + half) / cell), 0), grid_nx - 1)

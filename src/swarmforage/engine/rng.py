@@ -17,7 +17,9 @@ Normals use Box–Muller on two such uniforms (indices 2·index and 2·index + 1
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, uint64
+from numba import uint64
+
+from .jit import kernel_jit
 
 GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 GOLDEN2 = np.uint64(0xD1B54A32D192ED03)
@@ -39,7 +41,7 @@ AVOID = 4  # index 0: side, 1: angle, 2: escape length, 3: abandon
 NOISE_TERM = 5  # original noise form: normal index = source robot (its relative std s_j)
 
 
-@njit(cache=True)
+@kernel_jit
 def mix64(z):
     """splitmix64 finaliser of a uint64."""
     z = (z ^ (z >> _S30)) * _M1
@@ -47,26 +49,26 @@ def mix64(z):
     return z ^ (z >> _S31)
 
 
-@njit(cache=True)
+@kernel_jit
 def step_key(seed, step):
     """Key of one step of one run (``seed``, ``step`` non-negative integers)."""
     return mix64(mix64(uint64(seed) + GOLDEN) ^ uint64(step))
 
 
-@njit(cache=True)
+@kernel_jit
 def robot_key(k_step, robot):
     """Key of one robot within a step."""
     return mix64(k_step ^ (uint64(robot + 1) * GOLDEN))
 
 
-@njit(cache=True)
+@kernel_jit
 def uniform(k_robot, purpose, index):
     """U[0, 1) draw number ``index`` for ``purpose`` under a robot key."""
     h = mix64(k_robot ^ ((uint64(purpose) << _S40) + uint64(index)) * GOLDEN2)
     return float(h >> _S11) * _INV53
 
 
-@njit(cache=True)
+@kernel_jit
 def normal(k_robot, purpose, index):
     """N(0, 1) draw (Box–Muller): ``sqrt(−2 ln(1 − u1)) · cos(2π u2)``."""
     u1 = uniform(k_robot, purpose, 2 * index)

@@ -28,7 +28,7 @@ Filter (SPEC §4): every ``y`` steps ``prev ← curr``, ``curr ← mean of the l
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from ..engine.jit import kernel_jit
 
 from ..engine import rng
 
@@ -38,21 +38,26 @@ __all__ = ["exp_neg", "EXP_NEG_MIN", "sound_sums", "filter_sample", "intensity"]
 EXP_NEG_MIN = -16.0
 
 
-# "contract" lets the polynomial use fused multiply-adds (half the instructions). Each lane is
-# computed alone, so the value does not depend on the vector width; it can differ in the
-# last bit on a CPU without FMA (none that numba targets today lacks it).
-@njit(cache=True, fastmath={"contract"})
+# "contract" lets the polynomial use fused multiply-adds. Each lane is computed alone, so the
+# value does not depend on the vector width; it can differ in the last bit on a CPU without
+# FMA (none that numba targets today lacks it).
+@kernel_jit(fastmath={"contract"})
 def exp_neg(x):
     """``exp(x)`` for ``x ∈ [−16, 0]`` with only multiplies and adds, so loops over it vectorise.
 
-    ``exp(x) = (exp(x/32))^32``: a degree-14 Taylor polynomial of ``exp(r)``, ``r = x/32 ∈ [−0.5, 0]``
-    (remainder ``0.5^15/15! < 3e-17``), then five squarings (relative error × 32).
+    ``exp(x) = (exp(x/256))^256``: the degree-8 Taylor polynomial of ``exp(r)``,
+    ``r = x/256 ∈ [−1/16, 0]`` (remainder ``< (1/16)^9/9! = 4·10^-17``), evaluated in Estrin's
+    scheme (short dependency chains: the loop over pairs is latency-bound), then eight
+    squarings (relative error × 256): relative error below 3·10^-14 over the range.
     """
-    r = x * 0.03125
-    p = 1.0 + r * (1.0 + r * (0.5 + r * (1.0 / 6.0 + r * (1.0 / 24.0 + r * (1.0 / 120.0 + r * (
-        1.0 / 720.0 + r * (1.0 / 5040.0 + r * (1.0 / 40320.0 + r * (1.0 / 362880.0 + r * (
-            1.0 / 3628800.0 + r * (1.0 / 39916800.0 + r * (1.0 / 479001600.0 + r * (
-                1.0 / 6227020800.0 + r * (1.0 / 87178291200.0))))))))))))))
+    r = x * 0.00390625
+    r2 = r * r
+    r4 = r2 * r2
+    p = ((1.0 + r) + r2 * (0.5 + r * (1.0 / 6.0))) + r4 * (
+        ((1.0 / 24.0 + r * (1.0 / 120.0)) + r2 * (1.0 / 720.0 + r * (1.0 / 5040.0))) + r4 * (1.0 / 40320.0))
+    p = p * p
+    p = p * p
+    p = p * p
     p = p * p
     p = p * p
     p = p * p
@@ -65,47 +70,65 @@ def intensity(d, A0=299.18, alpha=0.12, Ae=48.18):
     return A0 * np.exp(-alpha * np.asarray(d, dtype=float)) + Ae
 
 
-@njit(cache=True)
+@kernel_jit
 def sound_sums(xy, bcast, A0, Ae, alpha, use_exact_exp, S, V, cnt):
     """Per signal and listener: ``S[k,i] = Σ_j A_ij``, ``V[k,i] = Σ_j A_ij²``, ``cnt[k,i]`` sources.
 
-    Sums run over sources ``j ≠ i`` with ``bcast[j] == k + 1`` (1 repulsion, 2 attraction).
-    The loop is source-outer and listener-inner (contiguous, vectorised); the listener's own
-    term is masked out, not subtracted, so each sum is exact for its terms.
+    Sums run over sources ``j ≠ i`` with ``bcast[j] == k + 1`` (1 repulsion, 2 attraction),
+    in increasing ``j``. The loop is source-outer and listener-inner (contiguous, vectorised);
+    each signal has its own call of :func:`_add_source`, so the rows it adds to are fixed for
+    the whole loop; the listener's own term is masked out, not subtracted, so each sum is
+    exact for its terms.
     """
     n = xy.shape[1]
-    S[:, :] = 0.0
-    V[:, :] = 0.0
-    cnt[:, :] = 0
+    x = xy[0]
+    y = xy[1]
+    S_rep = S[0]
+    S_att = S[1]
+    V_rep = V[0]
+    V_att = V[1]
+    for i in range(n):
+        S_rep[i] = 0.0
+        S_att[i] = 0.0
+        V_rep[i] = 0.0
+        V_att[i] = 0.0
+    n_rep = 0
+    n_att = 0
     for j in range(n):
         b = bcast[j]
-        if b == 0:
-            continue
-        k = b - 1
-        xj = xy[0, j]
-        yj = xy[1, j]
-        if use_exact_exp:
-            for i in range(n):
-                dx = xy[0, i] - xj
-                dy = xy[1, i] - yj
-                m = 0.0 if i == j else 1.0
-                e = (A0 * np.exp(-alpha * np.sqrt(dx * dx + dy * dy)) + Ae) * m
-                S[k, i] += e
-                V[k, i] += e * e
-        else:
-            for i in range(n):
-                dx = xy[0, i] - xj
-                dy = xy[1, i] - yj
-                m = 0.0 if i == j else 1.0
-                e = (A0 * exp_neg(-alpha * np.sqrt(dx * dx + dy * dy)) + Ae) * m
-                S[k, i] += e
-                V[k, i] += e * e
-        for i in range(n):
-            cnt[k, i] += 1
-        cnt[k, j] -= 1
+        if b == 1:
+            n_rep += 1
+            _add_source(j, x, y, A0, Ae, alpha, use_exact_exp, S_rep, V_rep)
+        elif b == 2:
+            n_att += 1
+            _add_source(j, x, y, A0, Ae, alpha, use_exact_exp, S_att, V_att)
+    for i in range(n):
+        cnt[0, i] = n_rep - (1 if bcast[i] == 1 else 0)
+        cnt[1, i] = n_att - (1 if bcast[i] == 2 else 0)
 
 
-@njit(cache=True)
+@kernel_jit
+def _add_source(j, x, y, A0, Ae, alpha, use_exact_exp, S_k, V_k):
+    """Add source ``j``'s ``A_ij = A0·exp(−α·d_ij) + Ae`` to ``S_k[i]`` and ``A_ij²`` to ``V_k[i]``, ``i ≠ j``."""
+    xj = x[j]
+    yj = y[j]
+    if use_exact_exp:
+        for i in range(x.shape[0]):
+            dx = x[i] - xj
+            dy = y[i] - yj
+            e = (A0 * np.exp(-alpha * np.sqrt(dx * dx + dy * dy)) + Ae) * (0.0 if i == j else 1.0)
+            S_k[i] += e
+            V_k[i] += e * e
+    else:
+        for i in range(x.shape[0]):
+            dx = x[i] - xj
+            dy = y[i] - yj
+            e = (A0 * exp_neg(-alpha * np.sqrt(dx * dx + dy * dy)) + Ae) * (0.0 if i == j else 1.0)
+            S_k[i] += e
+            V_k[i] += e * e
+
+
+@kernel_jit
 def term_variance_original(xy, bcast, A0, Ae, alpha, noise_x, mu, sd, k_step, W):
     """Original noise form: ``W[k,i] = Σ_j s_ij² A_ij²`` with ``s_ij ~ N(μ·x, σ·x)`` per term."""
     n = xy.shape[1]
@@ -123,7 +146,7 @@ def term_variance_original(xy, bcast, A0, Ae, alpha, noise_x, mu, sd, k_step, W)
             W[b - 1, i] += s * s * a * a
 
 
-@njit(cache=True)
+@kernel_jit
 def filter_sample(S, var, queue, k_step, blk_sum, blk_var, blk_cnt, prev, curr, dI, nblocks):
     """Add this step's sample of both signals for every listener; close blocks every ``queue`` steps.
 
@@ -140,7 +163,7 @@ def filter_sample(S, var, queue, k_step, blk_sum, blk_var, blk_cnt, prev, curr, 
             _close_block(i, queue, k_step, blk_sum, blk_var, blk_cnt, prev, curr, dI, nblocks)
 
 
-@njit(cache=True, inline="always")
+@kernel_jit(inline="always")
 def _close_block(i, queue, k_step, blk_sum, blk_var, blk_cnt, prev, curr, dI, nblocks):
     kr = rng.robot_key(k_step, i)
     for k in range(2):

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from numba import njit
+from ..engine.jit import kernel_jit
 
 from ..engine import rng
 
@@ -45,7 +45,7 @@ def stationary_p_s(p_s2s: float, p_u2s: float) -> float:
     return 1.0 if den == 0.0 else p_u2s / den
 
 
-@njit(cache=True)
+@kernel_jit
 def chain_next(was_seen, k_robot, target, p_s2s, p_u2s):
     """Next state of the (robot, target) chain for a target in view at a vision update.
 
