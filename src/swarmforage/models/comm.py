@@ -74,58 +74,73 @@ def intensity(d, A0=299.18, alpha=0.12, Ae=48.18):
 def sound_sums(xy, bcast, A0, Ae, alpha, use_exact_exp, S, V, cnt):
     """Per signal and listener: ``S[k,i] = Σ_j A_ij``, ``V[k,i] = Σ_j A_ij²``, ``cnt[k,i]`` sources.
 
-    Sums run over sources ``j ≠ i`` with ``bcast[j] == k + 1`` (1 repulsion, 2 attraction),
-    in increasing ``j``. The loop is source-outer and listener-inner (contiguous, vectorised);
-    each signal has its own call of :func:`_add_source`, so the rows it adds to are fixed for
-    the whole loop; the listener's own term is masked out, not subtracted, so each sum is
-    exact for its terms.
+    Sums run over sources ``j ≠ i`` with ``bcast[j] == k + 1`` (1 repulsion, 2 attraction).
+    With ``e_ij = exp(−α·d_ij)`` and ``A_ij = A0·e_ij + Ae`` (SPEC §4), the pair loop only sums
+    ``Σ e`` and ``Σ e²`` (:func:`_add_source`), and
+
+        S = A0·Σe + Ae·cnt,    V = A0²·Σe² + 2·A0·Ae·Σe + Ae²·cnt
+
+    per listener — the same sums, fewer operations per pair (which is where the time goes);
+    they differ from summing ``A_ij`` term by term by rounding only (relative ~10^-15).
     """
     n = xy.shape[1]
     x = xy[0]
     y = xy[1]
-    S_rep = S[0]
-    S_att = S[1]
-    V_rep = V[0]
-    V_att = V[1]
+    E_rep = S[0]  # Σe and Σe² are accumulated in place, then turned into S and V
+    E_att = S[1]
+    E2_rep = V[0]
+    E2_att = V[1]
     for i in range(n):
-        S_rep[i] = 0.0
-        S_att[i] = 0.0
-        V_rep[i] = 0.0
-        V_att[i] = 0.0
+        E_rep[i] = 0.0
+        E_att[i] = 0.0
+        E2_rep[i] = 0.0
+        E2_att[i] = 0.0
     n_rep = 0
     n_att = 0
     for j in range(n):
         b = bcast[j]
         if b == 1:
             n_rep += 1
-            _add_source(j, x, y, A0, Ae, alpha, use_exact_exp, S_rep, V_rep)
+            _add_source(j, x, y, alpha, use_exact_exp, E_rep, E2_rep)
         elif b == 2:
             n_att += 1
-            _add_source(j, x, y, A0, Ae, alpha, use_exact_exp, S_att, V_att)
+            _add_source(j, x, y, alpha, use_exact_exp, E_att, E2_att)
     for i in range(n):
-        cnt[0, i] = n_rep - (1 if bcast[i] == 1 else 0)
-        cnt[1, i] = n_att - (1 if bcast[i] == 2 else 0)
+        c_rep = n_rep - (1 if bcast[i] == 1 else 0)
+        c_att = n_att - (1 if bcast[i] == 2 else 0)
+        cnt[0, i] = c_rep
+        cnt[1, i] = c_att
+        V[0, i] = A0 * A0 * E2_rep[i] + 2.0 * A0 * Ae * E_rep[i] + Ae * Ae * c_rep
+        V[1, i] = A0 * A0 * E2_att[i] + 2.0 * A0 * Ae * E_att[i] + Ae * Ae * c_att
+        S[0, i] = A0 * E_rep[i] + Ae * c_rep
+        S[1, i] = A0 * E_att[i] + Ae * c_att
 
 
 @kernel_jit
-def _add_source(j, x, y, A0, Ae, alpha, use_exact_exp, S_k, V_k):
-    """Add source ``j``'s ``A_ij = A0·exp(−α·d_ij) + Ae`` to ``S_k[i]`` and ``A_ij²`` to ``V_k[i]``, ``i ≠ j``."""
+def _add_source(j, x, y, alpha, use_exact_exp, E_k, E2_k):
+    """Add ``e_ij = exp(−α·d_ij)`` of source ``j`` to ``E_k[i]`` and ``e_ij²`` to ``E2_k[i]`` for every listener ``i ≠ j``.
+
+    The loop runs over every ``i`` (no branch, so it vectorises), the source's own term
+    included; that term is ``exp(0) = 1`` exactly and is taken off again after the loop.
+    """
     xj = x[j]
     yj = y[j]
     if use_exact_exp:
         for i in range(x.shape[0]):
             dx = x[i] - xj
             dy = y[i] - yj
-            e = (A0 * np.exp(-alpha * np.sqrt(dx * dx + dy * dy)) + Ae) * (0.0 if i == j else 1.0)
-            S_k[i] += e
-            V_k[i] += e * e
+            e = np.exp(-alpha * np.sqrt(dx * dx + dy * dy))
+            E_k[i] += e
+            E2_k[i] += e * e
     else:
         for i in range(x.shape[0]):
             dx = x[i] - xj
             dy = y[i] - yj
-            e = (A0 * exp_neg(-alpha * np.sqrt(dx * dx + dy * dy)) + Ae) * (0.0 if i == j else 1.0)
-            S_k[i] += e
-            V_k[i] += e * e
+            e = exp_neg(-alpha * np.sqrt(dx * dx + dy * dy))
+            E_k[i] += e
+            E2_k[i] += e * e
+    E_k[j] -= 1.0
+    E2_k[j] -= 1.0
 
 
 @kernel_jit
