@@ -15,7 +15,7 @@ from swarmforage.worlds import WORLDS
 from .reference import RefRng, mix, reference_step
 from swarmforage.engine import rng as krng
 
-FLOAT_FIELDS_TOL = 1e-9  # kernel exp_neg vs np.exp differ by < 1e-14 relative; sums of ~36 terms of <= 350
+FLOAT_FIELDS_TOL = 1e-9  # kernel exp_neg vs np.exp differ by < 1e-13 relative; sums of ~36 terms of <= 350
 
 
 def random_state(cfg: SimConfig, seed: int, routes=None):
@@ -84,7 +84,8 @@ def as_dicts(st, pr):
 def compare(st, s, step_no, what):
     for name, ref in s.items():
         got = getattr(st, name)
-        if name in ("V", "W", "scratch", "seen_list", "cos_h", "sin_h", "trig_h", "cand", "cand_cnt", "cand_at"):
+        if name in ("V", "W", "scratch", "seen_list", "cos_h", "sin_h", "trig_h", "cand", "cand_cnt", "cand_at",
+                    "nbr", "nbr_cnt", "nbr_at"):
             continue  # work space of the kernel; the seen set itself is compared below as a set
         if name in ("S", "blk_sum", "blk_var", "prev", "curr", "dI", "p_t"):
             np.testing.assert_allclose(got, ref, rtol=1e-9, atol=FLOAT_FIELDS_TOL,

@@ -11,13 +11,12 @@ Per step (SPEC §3–5), in this order:
 Every random draw is a counter-based function of (seed, step, robot, purpose, index)
 (:mod:`.rng`), so the result depends on the seed alone.
 
-Performance note: numba reference-counts every array passed to a function that is not
-inlined, and every array read from the state tuple inside a loop. So the phases that take
-the whole state (:func:`step`, :func:`act_all`, :func:`communicate`) are inlined into
-:func:`run_until` and bind the arrays they use to locals once; the per-robot loop of
-:func:`act_all` calls only helpers with scalar arguments or inlined ones; phases run once per
-step with explicit arrays (vision, sound sums, filter) and rare events (a bump, a grab) are
-ordinary calls, which keeps compilation short (docs/performance.md).
+Performance note: every function here is compiled without numba's reference counting
+(:mod:`.jit`), which had cost a fifth of the run time. The phases that take the whole state
+(:func:`step`, :func:`act_all`, :func:`communicate`) are inlined into :func:`run_until` and
+bind the arrays they use to locals once; the phases run once per step with explicit arrays
+(vision, sound sums, filter) and rare events (a bump, a grab) are ordinary calls, which
+keeps compilation short (docs/performance.md).
 """
 
 from __future__ import annotations
@@ -32,7 +31,7 @@ from ..controllers.repatt import (ACQUIRE, AVOID, HOME, PARKED, PICK, SEARCH, br
                                   tumble_probability)
 from ..models.comm import filter_sample, sound_sums, term_variance_original
 from . import rng
-from .motion import blocking_obstacle, clamp_turn, wrap
+from .motion import blocking_obstacle, clamp_turn, refresh_neighbours, wrap
 from .perception import update_vision
 
 ALNS = CONTROLLER_CODES["alns"]
@@ -142,6 +141,9 @@ def act_all(k, k_step, st, pr):
     routes = pr.routes
     n = pr.n
     L = routes.shape[1]
+    nbr = st.nbr
+    nbr_cnt = st.nbr_cnt
+    refresh_neighbours(xy, nbr, nbr_cnt, st.nbr_at, pr.nbr_reach2, pr.nbr_move2)
     for i in range(n):
         m = mode[i]
         tis[i, m] += 1
@@ -271,7 +273,8 @@ def act_all(k, k_step, st, pr):
             trig_h[i] = h
         nx = xy[0, i] + pr.step_len * cos_h[i]
         ny = xy[1, i] + pr.step_len * sin_h[i]
-        blocked, bearing = blocking_obstacle(i, nx, ny, xy, ghost, pr.radius, pr.half, pr.nest_radius)
+        blocked, bearing = blocking_obstacle(i, nx, ny, xy, ghost, pr.radius, pr.half, pr.nest_radius, nbr,
+                                             nbr_cnt)
         if not blocked:
             xy[0, i] = nx
             xy[1, i] = ny

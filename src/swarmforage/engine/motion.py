@@ -30,39 +30,65 @@ def clamp_turn(err, max_step):
     return err
 
 
-@kernel_jit(inline="always")
-def overlapping_robot(i, nx, ny, xy, ghost, clear2):
-    """``(j, d²)`` of the robot closest to the point (nx, ny) among those closer than ``sqrt(clear2)``.
+@kernel_jit
+def refresh_neighbours(xy, nbr, nbr_cnt, nbr_at, reach2, move2):
+    """Rebuild every robot's neighbour list if any robot is farther than ``sqrt(move2)`` from where it was at the last build.
 
-    Robot ``i`` and parked robots (``ghost = 1e30``) are skipped; ``(-1, clear2)`` when there
-    is none. A first pass only counts the robots within reach — an integer sum, which
-    vectorises — and the search for the closest runs only when there is one (rarely).
+    Robot ``i``'s list holds, in increasing index, every robot ``j ≠ i`` within ``sqrt(reach2)
+    = 2r + skin`` of it at the build (a Verlet list). Called once per step before anyone
+    moves, with ``sqrt(move2) = skin/2 − v·dt``: during the step a robot's proposed centre
+    and any other robot's centre are then each within ``skin/2`` of where they were at the
+    build, so a pair missing from the lists is more than ``2r`` apart — it cannot overlap.
+    ``nbr_at`` NaN (never built) forces a build.
     """
     n = xy.shape[1]
-    hits = 0
-    for j in range(n):
-        dx = xy[0, j] - nx
-        dy = xy[1, j] - ny
-        hits += 1 if dx * dx + dy * dy + ghost[j] < clear2 else 0
-    dx = xy[0, i] - nx
-    dy = xy[1, i] - ny
-    hits -= 1 if dx * dx + dy * dy + ghost[i] < clear2 else 0
+    stale = False
+    for i in range(n):
+        dx = xy[0, i] - nbr_at[0, i]
+        dy = xy[1, i] - nbr_at[1, i]
+        if not (dx * dx + dy * dy <= move2):
+            stale = True
+    if not stale:
+        return
+    for i in range(n):
+        x = xy[0, i]
+        y = xy[1, i]
+        nbr_at[0, i] = x
+        nbr_at[1, i] = y
+        c = 0
+        for j in range(n):
+            dx = xy[0, j] - x
+            dy = xy[1, j] - y
+            if dx * dx + dy * dy <= reach2 and j != i:
+                nbr[i, c] = j
+                c += 1
+        nbr_cnt[i] = c
+
+
+@kernel_jit(inline="always")
+def overlapping_robot(i, nx, ny, xy, ghost, clear2, nbr, nbr_cnt):
+    """``(j, d²)`` of the robot closest to the point (nx, ny) among those closer than ``sqrt(clear2)``.
+
+    Only robot ``i``'s neighbours are looked at (:func:`refresh_neighbours`: every robot that
+    can be that close is on the list, in increasing index, so ties go to the lowest index as
+    in a scan of all robots). Parked robots (``ghost ≠ 0``) are skipped; ``(-1, clear2)``
+    when there is none.
+    """
     best = clear2
     jb = -1
-    if hits == 0:
-        return jb, best
-    for j in range(n):
+    for q in range(nbr_cnt[i]):
+        j = nbr[i, q]
         dx = xy[0, j] - nx
         dy = xy[1, j] - ny
         d2 = dx * dx + dy * dy
-        if d2 < best and j != i and ghost[j] == 0.0:
+        if d2 < best and ghost[j] == 0.0:
             best = d2
             jb = j
     return jb, best
 
 
 @kernel_jit(inline="always")
-def blocking_obstacle(i, nx, ny, xy, ghost, radius, half, nest_radius):
+def blocking_obstacle(i, nx, ny, xy, ghost, radius, half, nest_radius, nbr, nbr_cnt):
     """Whether robot ``i`` at the proposed centre (nx, ny) would overlap a wall, the nest or a robot.
 
     Returns ``(blocked, bearing)`` where ``bearing`` (rad, world frame) points from the
@@ -94,7 +120,7 @@ def blocking_obstacle(i, nx, ny, xy, ghost, radius, half, nest_radius):
             pen = p
             bearing = math.atan2(-y, -x)
     two_r = 2.0 * radius
-    j, d2 = overlapping_robot(i, nx, ny, xy, ghost, two_r * two_r)
+    j, d2 = overlapping_robot(i, nx, ny, xy, ghost, two_r * two_r, nbr, nbr_cnt)
     if j >= 0:
         p = two_r - math.sqrt(d2)
         if p > pen:

@@ -23,6 +23,7 @@ HOME_RADIUS = 1.0  # m, a robot is home when its centre is this close to the ori
 PICK_RADIUS = 0.25  # m, target within this of the robot's centre (and in front) is grabbed
 PICK_HALF_ANGLE = math.radians(30.0)  # rad, "in front": heading error below this
 VISION_SKIN = 0.5  # m; candidate lists are rebuilt after a robot moves this far (~33 steps)
+ROBOT_SKIN = 1.0  # m; robot neighbour lists reach 2r + this, rebuilt after a move of ~half of it (~32 steps)
 
 
 class Params(NamedTuple):
@@ -84,6 +85,8 @@ class Params(NamedTuple):
     cell_start: np.ndarray  # (nx*nx + 1,)
     cell_items: np.ndarray  # (T,)
     routes: np.ndarray  # (n, L) int64: target >= 0, -1 nest, -2 end
+    nbr_reach2: float  # m^2, (2r + skin)^2: reach of the robot neighbour lists
+    nbr_move2: float  # m^2, (skin/2 - v dt)^2: a move farther than this rebuilds them
 
 
 class State(NamedTuple):
@@ -122,6 +125,9 @@ class State(NamedTuple):
     p_t: np.ndarray  # (n,) last tumble probability
     route_pos: np.ndarray  # (n,) int64
     ghost: np.ndarray  # (n,) 0, or 1e30 for parked robots (out of collisions)
+    nbr: np.ndarray  # (n, n) int64 robot neighbour lists: robots within 2r + skin of nbr_at
+    nbr_cnt: np.ndarray  # (n,) int64
+    nbr_at: np.ndarray  # (2, n) m, where each robot was at the last build (NaN: not yet)
     picked: np.ndarray  # (T,) uint8
     pick_time: np.ndarray  # (T,) s, NaN
     picked_by: np.ndarray  # (T,) int64, -1
@@ -143,10 +149,12 @@ def build_params(config: SimConfig, seed: int, routes: np.ndarray | None = None)
         routes = np.full((sw.n_robots, 1), -2, dtype=np.int64)
     a_m, a_d, r_m, r_d = c.effective_gains
     diag = math.sqrt(2.0) * w.arena_side
+    step_len = sw.speed * run.dt
+    robot_skin = max(ROBOT_SKIN, 4.0 * step_len)  # skin/2 - step >= step > 0
     return Params(
         seed=np.uint64(seed), n=sw.n_robots, T=T, dt=run.dt, half=w.arena_side / 2.0, radius=sw.radius,
         nest_radius=NEST_RADIUS, home_radius=HOME_RADIUS, pick_radius=PICK_RADIUS, pick_half_angle=PICK_HALF_ANGLE,
-        step_len=sw.speed * run.dt, turn_step=sw.turn_rate * run.dt, turn_threshold=sw.turn_threshold,
+        step_len=step_len, turn_step=sw.turn_rate * run.dt, turn_threshold=sw.turn_threshold,
         pause_steps=int(round(sw.pause_before_turn / run.dt)), capacity=sw.capacity, kind=kind,
         a_m=a_m, a_d=a_d, r_m=r_m, r_d=r_d, p_b=c.base_tumble,
         tumble_mu=math.radians(c.tumble_mean_deg), tumble_sigma=math.radians(c.tumble_std_deg),
@@ -163,6 +171,7 @@ def build_params(config: SimConfig, seed: int, routes: np.ndarray | None = None)
         stop_count=min(T, int(math.ceil(run.stop_fraction * T - 1e-9))),
         max_steps=int(round(run.max_time / run.dt)), targets=targets, grid_nx=nx, cell=cell,
         cell_start=cstart, cell_items=citems, routes=np.ascontiguousarray(routes, dtype=np.int64),
+        nbr_reach2=(2.0 * sw.radius + robot_skin) ** 2, nbr_move2=(robot_skin / 2.0 - step_len) ** 2,
     )
 
 
@@ -181,6 +190,7 @@ def initial_state(config: SimConfig, params: Params) -> State:
         seen_cnt=i(n), scratch=i(T), cand=i(n, T), cand_cnt=i(n), cand_at=np.full((2, n), np.nan), bcast=i(n), S=f(2, n), V=f(2, n), W=f(2, n), cnt=i(2, n),
         blk_sum=f(2, n), blk_var=f(2, n), blk_cnt=i(n), prev=f(2, n), curr=f(2, n), dI=f(2, n),
         nblocks=i(n), p_t=np.full(n, params.p_b), route_pos=i(n), ghost=f(n),
+        nbr=i(n, n), nbr_cnt=i(n), nbr_at=np.full((2, n), np.nan),
         picked=np.zeros(T, dtype=np.uint8), pick_time=np.full(T, np.nan), picked_by=np.full(T, -1, dtype=np.int64),
         dist=f(n), picks=i(n), tis=i(n, 6), bct=i(n, 2), counters=i(3),
     )

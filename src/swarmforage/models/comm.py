@@ -34,7 +34,7 @@ from ..engine import rng
 
 __all__ = ["exp_neg", "EXP_NEG_MIN", "sound_sums", "filter_sample", "intensity"]
 
-#: :func:`exp_neg` is accurate (relative error < 1e-14) for arguments in [EXP_NEG_MIN, 0].
+#: :func:`exp_neg` is accurate (relative error < 1e-13) for arguments in [EXP_NEG_MIN, 0].
 EXP_NEG_MIN = -16.0
 
 
@@ -48,7 +48,8 @@ def exp_neg(x):
     ``exp(x) = (exp(x/256))^256``: the degree-8 Taylor polynomial of ``exp(r)``,
     ``r = x/256 ∈ [−1/16, 0]`` (remainder ``< (1/16)^9/9! = 4·10^-17``), evaluated in Estrin's
     scheme (short dependency chains: the loop over pairs is latency-bound), then eight
-    squarings (relative error × 256): relative error below 3·10^-14 over the range.
+    squarings, which multiply the rounding error of the polynomial by up to 256: relative
+    error below 10^-13 over the range (5·10^-14 measured, tests/test_models_comm_sums.py).
     """
     r = x * 0.00390625
     r2 = r * r
