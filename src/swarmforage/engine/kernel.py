@@ -23,14 +23,13 @@ from __future__ import annotations
 
 import math
 
-from .jit import kernel_jit
-
 from ..controllers import CONTROLLER_CODES
 from ..controllers.avoidance import avoidance_turn
 from ..controllers.repatt import (ACQUIRE, AVOID, HOME, PARKED, PICK, SEARCH, broadcast_signal,
                                   tumble_probability)
 from ..models.comm import filter_sample, sound_sums, term_variance_original
 from . import rng
+from .jit import kernel_jit
 from .motion import blocking_obstacle, clamp_turn, refresh_neighbours, wrap
 from .perception import update_vision
 

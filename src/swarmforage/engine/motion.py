@@ -1,4 +1,8 @@
-"""Kinematics: angle wrapping, turning toward a heading, and the disc collision test (SPEC §2)."""
+"""Kinematics: angle wrapping, turning toward a heading, and the disc collision test (SPEC §2).
+
+The robot part of the collision test looks only at each robot's neighbour (Verlet) list,
+which holds every robot that can touch it within the step (:func:`refresh_neighbours`).
+"""
 
 from __future__ import annotations
 

@@ -12,10 +12,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from .jit import kernel_jit
 
 from ..models.vision import chain_next
 from . import rng
+from .jit import kernel_jit
 from .motion import wrap
 
 

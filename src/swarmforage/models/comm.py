@@ -28,9 +28,9 @@ Filter (SPEC §4): every ``y`` steps ``prev ← curr``, ``curr ← mean of the l
 from __future__ import annotations
 
 import numpy as np
-from ..engine.jit import kernel_jit
 
 from ..engine import rng
+from ..engine.jit import kernel_jit
 
 __all__ = ["exp_neg", "EXP_NEG_MIN", "sound_sums", "filter_sample", "intensity"]
 
