@@ -20,7 +20,7 @@ from swarmforage.store import open_store
 SWEEP = """
 [experiment]
 name = "resume-check"
-reps = 8
+reps = 24
 normalise = { algorithm = "rw" }
 
 [base]
@@ -30,7 +30,7 @@ run = { max_time = 300.0 }
 world = ["One50m", "Uniform50m"]
 algorithm = ["rw", "n100q40"]
 """
-TOTAL = 2 * 2 * 8
+TOTAL = 2 * 2 * 24  # enough runs (~2 s of sweep on 2 cores) that Ctrl-C and kill -9 land mid-way
 ROOT = Path(__file__).resolve().parents[1]
 
 
