@@ -32,7 +32,7 @@ import numpy as np
 from ..engine import rng
 from ..engine.jit import kernel_jit
 
-__all__ = ["exp_neg", "EXP_NEG_MIN", "sound_sums", "filter_sample", "intensity"]
+__all__ = ["exp_neg", "exp_neg_scaled", "EXP_SCALE", "EXP_NEG_MIN", "sound_sums", "filter_sample", "intensity"]
 
 #: :func:`exp_neg` is accurate (relative error < 1e-13) for arguments in [EXP_NEG_MIN, 0].
 EXP_NEG_MIN = -16.0
@@ -41,17 +41,14 @@ EXP_NEG_MIN = -16.0
 # "contract" lets the polynomial use fused multiply-adds. Each lane is computed alone, so the
 # value does not depend on the vector width; it can differ in the last bit on a CPU without
 # FMA (none that numba targets today lacks it).
-@kernel_jit(fastmath={"contract"})
-def exp_neg(x):
-    """``exp(x)`` for ``x ∈ [−16, 0]`` with only multiplies and adds, so loops over it vectorise.
+@kernel_jit(fastmath={"contract"}, inline="always")
+def exp_neg_scaled(r):
+    """``exp(256·r)`` for ``r ∈ [−1/16, 0]``: the body of :func:`exp_neg`, for callers that fold the ``1/256`` into a constant.
 
-    ``exp(x) = (exp(x/256))^256``: the degree-8 Taylor polynomial of ``exp(r)``,
-    ``r = x/256 ∈ [−1/16, 0]`` (remainder ``< (1/16)^9/9! = 4·10^-17``), evaluated in Estrin's
-    scheme (short dependency chains: the loop over pairs is latency-bound), then eight
-    squarings, which multiply the rounding error of the polynomial by up to 256: relative
-    error below 10^-13 over the range (5·10^-14 measured, tests/test_models_comm_sums.py).
+    Degree-8 Taylor polynomial of ``exp(r)`` (remainder ``< (1/16)^9/9! = 4·10^-17``) in
+    Estrin's scheme, then eight squarings, which multiply the polynomial's rounding error by
+    up to 256: relative error below 10^-13 (5·10^-14 measured, tests/test_models_comm_sums.py).
     """
-    r = x * 0.00390625
     r2 = r * r
     r4 = r2 * r2
     p = ((1.0 + r) + r2 * (0.5 + r * (1.0 / 6.0))) + r4 * (
@@ -66,12 +63,26 @@ def exp_neg(x):
     return p * p
 
 
+#: ``1/256``: :func:`exp_neg` evaluates ``exp(x) = exp(x/256)^256``. Scaling by a power of two
+#: is exact, so ``exp_neg_scaled((c·EXP_SCALE)·d) == exp_neg(c·d)`` bit for bit (no subnormals here).
+EXP_SCALE = 0.00390625
+
+
+@kernel_jit(inline="always")
+def exp_neg(x):
+    """``exp(x)`` for ``x ∈ [−16, 0]`` with only multiplies and adds, so loops over it vectorise.
+
+    ``exp(x) = (exp(x/256))^256`` (:func:`exp_neg_scaled`); relative error below 10^-13.
+    """
+    return exp_neg_scaled(x * EXP_SCALE)
+
+
 def intensity(d, A0=299.18, alpha=0.12, Ae=48.18):
     """Noise-free heard amplitude ``A0·exp(−α·d) + Ae`` of one source at distance ``d`` (m); NumPy."""
     return A0 * np.exp(-alpha * np.asarray(d, dtype=float)) + Ae
 
 
-@kernel_jit
+@kernel_jit(fastmath={"contract"})
 def sound_sums(xy, bcast, A0, Ae, alpha, use_exact_exp, S, V, cnt):
     """Per signal and listener: ``S[k,i] = Σ_j A_ij``, ``V[k,i] = Σ_j A_ij²``, ``cnt[k,i]`` sources.
 
@@ -117,12 +128,15 @@ def sound_sums(xy, bcast, A0, Ae, alpha, use_exact_exp, S, V, cnt):
         S[1, i] = A0 * E_att[i] + Ae * c_att
 
 
-@kernel_jit
+@kernel_jit(inline="always")
 def _add_source(j, x, y, alpha, use_exact_exp, E_k, E2_k):
     """Add ``e_ij = exp(−α·d_ij)`` of source ``j`` to ``E_k[i]`` and ``e_ij²`` to ``E2_k[i]`` for every listener ``i ≠ j``.
 
     The loop runs over every ``i`` (no branch, so it vectorises), the source's own term
     included; that term is ``exp(0) = 1`` exactly and is taken off again after the loop.
+    Inlined into :func:`sound_sums` (a call per source cost a third of the sums: the
+    polynomial's constants were reloaded and the overlap checks redone each time), with
+    ``−α/256`` computed once (:data:`EXP_SCALE`).
     """
     xj = x[j]
     yj = y[j]
@@ -134,10 +148,11 @@ def _add_source(j, x, y, alpha, use_exact_exp, E_k, E2_k):
             E_k[i] += e
             E2_k[i] += e * e
     else:
+        a = -alpha * EXP_SCALE
         for i in range(x.shape[0]):
             dx = x[i] - xj
             dy = y[i] - yj
-            e = exp_neg(-alpha * np.sqrt(dx * dx + dy * dy))
+            e = exp_neg_scaled(a * np.sqrt(dx * dx + dy * dy))
             E_k[i] += e
             E2_k[i] += e * e
     E_k[j] -= 1.0
