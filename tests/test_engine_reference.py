@@ -85,7 +85,7 @@ def compare(st, s, step_no, what):
     for name, ref in s.items():
         got = getattr(st, name)
         if name in ("V", "W", "scratch", "seen_list", "cos_h", "sin_h", "trig_h", "cand", "cand_cnt", "cand_at",
-                    "nbr", "nbr_cnt", "nbr_at"):
+                    "nbr", "nbr_cnt", "nbr_at", "pair_d", "pair_e", "pair_at"):
             continue  # work space of the kernel; the seen set itself is compared below as a set
         if name in ("S", "blk_sum", "blk_var", "prev", "curr", "dI", "p_t"):
             np.testing.assert_allclose(got, ref, rtol=1e-9, atol=FLOAT_FIELDS_TOL,

@@ -69,7 +69,7 @@ def _heard(noise, queue, form="paper", steps=20_000):
     n = xy.shape[1]
     S, V, W = np.zeros((2, n)), np.zeros((2, n)), np.zeros((2, n))
     cnt = np.zeros((2, n), dtype=np.int64)
-    sound_sums(xy, bcast, A0, Ae, alpha, False, S, V, cnt)
+    sound_sums(0, xy, bcast, A0, Ae, alpha, False, 1, np.zeros((n, n)), np.zeros((n, n)), np.full(n, -2), S, V, cnt)
     blk_sum, blk_var, prev, curr, dI = (np.zeros((2, n)) for _ in range(5))
     blk_cnt, nblocks = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
     out = []

@@ -305,7 +305,8 @@ def communicate(k_step, st, pr):
         bcast[i] = b
         if b > 0:
             bct[i, b - 1] += 1
-    sound_sums(st.xy, st.bcast, pr.A0, pr.Ae, pr.alpha, pr.exact_exp, st.S, st.V, st.cnt)
+    sound_sums(st.counters[0], st.xy, st.bcast, pr.A0, pr.Ae, pr.alpha, pr.exact_exp, pr.pair_refresh, st.pair_d,
+               st.pair_e, st.pair_at, st.S, st.V, st.cnt)
     if pr.noise_original:
         if pr.noise_x > 0.0:
             term_variance_original(st.xy, st.bcast, pr.A0, pr.Ae, pr.alpha, pr.noise_x, pr.orig_mu, pr.orig_sd,

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..config import SimConfig
 from ..controllers import CONTROLLER_CODES
-from ..models.comm import EXP_NEG_MIN
+from ..models.comm import EXP_NEG_MIN, pair_refresh_steps
 from ..worlds import resolve_starts, resolve_targets
 from .perception import build_grid
 
@@ -62,6 +62,7 @@ class Params(NamedTuple):
     Ae: float
     alpha: float  # 1/m
     exact_exp: bool
+    pair_refresh: int  # steps between exact recomputations of the pair factors (1: every step)
     noise_original: bool
     noise_var_coef: float  # (c·x)^2, paper form
     noise_x: float
@@ -115,6 +116,9 @@ class State(NamedTuple):
     V: np.ndarray  # (2, n) sums of squares
     W: np.ndarray  # (2, n) original-form noise variance
     cnt: np.ndarray  # (2, n) int64 sources heard
+    pair_d: np.ndarray  # (n, n) m, d[j, i] from source j to listener i at step pair_at[j]
+    pair_e: np.ndarray  # (n, n) exp(-alpha d[j, i]) at that step
+    pair_at: np.ndarray  # (n,) int64 step row j was last computed (-2: never)
     blk_sum: np.ndarray  # (2, n)
     blk_var: np.ndarray  # (2, n)
     blk_cnt: np.ndarray  # (n,) int64
@@ -162,7 +166,8 @@ def build_params(config: SimConfig, seed: int, routes: np.ndarray | None = None)
         escape_every_bump=c.escape_run == "every_bump", abandon_p=c.abandon_prob,
         bcast_rule=0 if c.broadcast_rule == "paper" else 1, home_none_left=c.home_when_none_left,
         use_sound=c.kind == "repatt", A0=cm.A0, Ae=cm.Ae, alpha=cm.alpha,
-        exact_exp=-cm.alpha * diag < EXP_NEG_MIN, noise_original=cm.noise_form == "original",
+        exact_exp=-cm.alpha * diag < EXP_NEG_MIN, pair_refresh=pair_refresh_steps(cm.alpha, step_len),
+        noise_original=cm.noise_form == "original",
         noise_var_coef=(cm.noise_rel_std * cm.noise) ** 2, noise_x=cm.noise,
         orig_mu=cm.orig_noise_mean, orig_sd=cm.orig_noise_std, queue=cm.queue,
         use_vision=c.kind != "alns", vis_every=int(round(1.0 / (v.rate_hz * run.dt))) or 1,
@@ -188,6 +193,7 @@ def initial_state(config: SimConfig, params: Params) -> State:
         mode=i(n), avoid_from=i(n), turn_left=f(n), aiming=np.zeros(n, dtype=np.bool_), pause_left=i(n),
         run_left=f(n), pick_left=i(n), carried=i(n), seen=np.zeros((n, T), dtype=np.uint8), seen_list=i(n, T),
         seen_cnt=i(n), scratch=i(T), cand=i(n, T), cand_cnt=i(n), cand_at=np.full((2, n), np.nan), bcast=i(n), S=f(2, n), V=f(2, n), W=f(2, n), cnt=i(2, n),
+        pair_d=f(n, n), pair_e=f(n, n), pair_at=np.full(n, -2, dtype=np.int64),
         blk_sum=f(2, n), blk_var=f(2, n), blk_cnt=i(n), prev=f(2, n), curr=f(2, n), dI=f(2, n),
         nblocks=i(n), p_t=np.full(n, params.p_b), route_pos=i(n), ghost=f(n),
         nbr=i(n, n), nbr_cnt=i(n), nbr_at=np.full((2, n), np.nan),

@@ -32,7 +32,7 @@ import numpy as np
 from ..engine import rng
 from ..engine.jit import kernel_jit
 
-__all__ = ["exp_neg", "exp_neg_scaled", "EXP_SCALE", "EXP_NEG_MIN", "sound_sums", "filter_sample", "intensity"]
+__all__ = ["exp_neg", "exp_neg_scaled", "EXP_SCALE", "EXP_NEG_MIN", "PAIR_REFRESH", "pair_refresh_steps", "sound_sums", "filter_sample", "intensity"]
 
 #: :func:`exp_neg` is accurate (relative error < 1e-13) for arguments in [EXP_NEG_MIN, 0].
 EXP_NEG_MIN = -16.0
@@ -82,18 +82,45 @@ def intensity(d, A0=299.18, alpha=0.12, Ae=48.18):
     return A0 * np.exp(-alpha * np.asarray(d, dtype=float)) + Ae
 
 
+#: Steps between exact recomputations of every pair's ``exp(−α·d)`` (:func:`sound_sums`).
+PAIR_REFRESH = 64
+#: Largest per-step exponent change ``|α·Δd| ≤ 2·α·v·dt`` for which the pair factors are updated
+#: incrementally; above it every step is exact (the degree-5 factor's error, ``u^6/720``, stays < 3·10^-17).
+PAIR_STEP_MAX = 0.005
+
+
+def pair_refresh_steps(alpha: float, step_len: float) -> int:
+    """:data:`PAIR_REFRESH`, or 1 (exact every step) when ``2·α·step_len`` exceeds :data:`PAIR_STEP_MAX`."""
+    return PAIR_REFRESH if 2.0 * alpha * step_len <= PAIR_STEP_MAX else 1
+
+
 @kernel_jit(fastmath={"contract"})
-def sound_sums(xy, bcast, A0, Ae, alpha, use_exact_exp, S, V, cnt):
-    """Per signal and listener: ``S[k,i] = Σ_j A_ij``, ``V[k,i] = Σ_j A_ij²``, ``cnt[k,i]`` sources.
+def sound_sums(k, xy, bcast, A0, Ae, alpha, use_exact_exp, refresh, pair_d, pair_e, pair_at, S, V, cnt):
+    """Per signal and listener at step ``k``: ``S[k,i] = Σ_j A_ij``, ``V[k,i] = Σ_j A_ij²``, ``cnt[k,i]`` sources.
 
     Sums run over sources ``j ≠ i`` with ``bcast[j] == k + 1`` (1 repulsion, 2 attraction).
     With ``e_ij = exp(−α·d_ij)`` and ``A_ij = A0·e_ij + Ae`` (SPEC §4), the pair loop only sums
-    ``Σ e`` and ``Σ e²`` (:func:`_add_source`), and
+    ``Σ e`` and ``Σ e²``, and
 
         S = A0·Σe + Ae·cnt,    V = A0²·Σe² + 2·A0·Ae·Σe + Ae²·cnt
 
-    per listener — the same sums, fewer operations per pair (which is where the time goes);
-    they differ from summing ``A_ij`` term by term by rounding only (relative ~10^-15).
+    per listener — the same sums, fewer operations per pair (which is where the time goes).
+
+    Each source keeps its row of distances ``pair_d[j, i]`` and factors ``pair_e[j, i]``.
+    A row is computed exactly (:func:`_add_source`) on every ``refresh``-th step and whenever
+    it was not updated at step ``k − 1`` (the source was silent, or the run just began);
+    otherwise it is carried forward (:func:`_update_source`):
+
+        e_ij(k) = e_ij(k−1) · exp(−α·(d_ij(k) − d_ij(k−1)))
+
+    where the second factor is a degree-5 polynomial of ``u = −α·Δd``, ``|u| ≤ 2·α·v·dt``
+    (:data:`PAIR_STEP_MAX`; 0.0036 in the paper's settings). ``d`` itself is computed anew
+    each step, so only ``e`` carries error: per step at most ``u^6/720`` plus 2.5 units of
+    rounding (``2.8·10^-16`` relative), over at most ``refresh − 1 = 63`` steps below
+    ``1.8·10^-14`` — on top of the exact row's ``10^-13`` (:func:`exp_neg`). The result
+    depends on the step number and the broadcast history only, never on timing or threads.
+    ``refresh = 1`` makes every row exact. The sums then differ from adding ``A_ij`` term
+    by term by rounding only (tests/test_models_comm_sums.py).
     """
     n = xy.shape[1]
     x = xy[0]
@@ -109,14 +136,24 @@ def sound_sums(xy, bcast, A0, Ae, alpha, use_exact_exp, S, V, cnt):
         E2_att[i] = 0.0
     n_rep = 0
     n_att = 0
+    carry = refresh > 1 and k % refresh != 0
     for j in range(n):
         b = bcast[j]
+        if b == 0:
+            continue
         if b == 1:
             n_rep += 1
-            _add_source(j, x, y, alpha, use_exact_exp, E_rep, E2_rep)
-        elif b == 2:
+            E_k = E_rep
+            E2_k = E2_rep
+        else:
             n_att += 1
-            _add_source(j, x, y, alpha, use_exact_exp, E_att, E2_att)
+            E_k = E_att
+            E2_k = E2_att
+        if carry and pair_at[j] == k - 1:
+            _update_source(j, x, y, alpha, pair_d[j], pair_e[j], E_k, E2_k)
+        else:
+            _add_source(j, x, y, alpha, use_exact_exp, pair_d[j], pair_e[j], E_k, E2_k)
+        pair_at[j] = k
     for i in range(n):
         c_rep = n_rep - (1 if bcast[i] == 1 else 0)
         c_att = n_att - (1 if bcast[i] == 2 else 0)
@@ -129,8 +166,8 @@ def sound_sums(xy, bcast, A0, Ae, alpha, use_exact_exp, S, V, cnt):
 
 
 @kernel_jit(inline="always")
-def _add_source(j, x, y, alpha, use_exact_exp, E_k, E2_k):
-    """Add ``e_ij = exp(−α·d_ij)`` of source ``j`` to ``E_k[i]`` and ``e_ij²`` to ``E2_k[i]`` for every listener ``i ≠ j``.
+def _add_source(j, x, y, alpha, use_exact_exp, d_row, e_row, E_k, E2_k):
+    """Source ``j``'s row computed exactly: ``e_ij = exp(−α·d_ij)`` into ``e_row``, ``d_ij`` into ``d_row``, added to ``E_k``, ``e²`` to ``E2_k``.
 
     The loop runs over every ``i`` (no branch, so it vectorises), the source's own term
     included; that term is ``exp(0) = 1`` exactly and is taken off again after the loop.
@@ -144,7 +181,10 @@ def _add_source(j, x, y, alpha, use_exact_exp, E_k, E2_k):
         for i in range(x.shape[0]):
             dx = x[i] - xj
             dy = y[i] - yj
-            e = np.exp(-alpha * np.sqrt(dx * dx + dy * dy))
+            d = np.sqrt(dx * dx + dy * dy)
+            e = np.exp(-alpha * d)
+            d_row[i] = d
+            e_row[i] = e
             E_k[i] += e
             E2_k[i] += e * e
     else:
@@ -152,9 +192,35 @@ def _add_source(j, x, y, alpha, use_exact_exp, E_k, E2_k):
         for i in range(x.shape[0]):
             dx = x[i] - xj
             dy = y[i] - yj
-            e = exp_neg_scaled(a * np.sqrt(dx * dx + dy * dy))
+            d = np.sqrt(dx * dx + dy * dy)
+            e = exp_neg_scaled(a * d)
+            d_row[i] = d
+            e_row[i] = e
             E_k[i] += e
             E2_k[i] += e * e
+    E_k[j] -= 1.0
+    E2_k[j] -= 1.0
+
+
+@kernel_jit(inline="always")
+def _update_source(j, x, y, alpha, d_row, e_row, E_k, E2_k):
+    """Source ``j``'s row carried forward one step: ``e ← e·exp(u)``, ``u = α·(d_old − d_new)``, degree-5 Taylor factor.
+
+    The own term stays exactly 1 (``d = 0`` before and after, ``u = 0``, factor 1) and is taken
+    off after the loop as in :func:`_add_source`.
+    """
+    xj = x[j]
+    yj = y[j]
+    for i in range(x.shape[0]):
+        dx = x[i] - xj
+        dy = y[i] - yj
+        d = np.sqrt(dx * dx + dy * dy)
+        u = alpha * (d_row[i] - d)
+        e = e_row[i] * (1.0 + u * (1.0 + u * (0.5 + u * (1.0 / 6.0 + u * (1.0 / 24.0 + u * (1.0 / 120.0))))))
+        d_row[i] = d
+        e_row[i] = e
+        E_k[i] += e
+        E2_k[i] += e * e
     E_k[j] -= 1.0
     E2_k[j] -= 1.0
 
