@@ -163,7 +163,6 @@ def act_all(k, k_step, st, pr):
             if abs(turn_left[i]) < 1e-12:
                 turn_left[i] = 0.0
             continue
-        kr = rng.robot_key(k_step, i)
         goal = -3  # -3: drive straight; -1: the nest; t >= 0: target t
         if m == AVOID and run_left[i] > 0.0:
             goal = -4  # escape run: straight, counts down
@@ -228,6 +227,7 @@ def act_all(k, k_step, st, pr):
                         p_t = tumble_probability(pr.p_b, dI[0, i], dI[1, i], cnt[0, i] > 0,
                                                  cnt[1, i] > 0, pr.a_m, pr.a_d, pr.r_m, pr.r_d)
                     tumble_p[i] = p_t
+                    kr = rng.robot_key(k_step, i)
                     if rng.uniform(kr, rng.TUMBLE, 0) < p_t:
                         delta = wrap(pr.tumble_mu + pr.tumble_sigma * rng.normal(kr, rng.TUMBLE, 1))
                         if abs(delta) > pr.turn_threshold:
@@ -285,7 +285,7 @@ def act_all(k, k_step, st, pr):
         else:
             rel = wrap(bearing - h)
             if abs(rel) <= 0.5 * math.pi:  # bumped: obstacle on the front half
-                begin_avoidance(i, rel, kr, mode, st.avoid_from, aiming, turn_left, pause_left, run_left,
+                begin_avoidance(i, rel, rng.robot_key(k_step, i), mode, st.avoid_from, aiming, turn_left, pause_left, run_left,
                                 pr.escape_every_bump, pr.kind == ALNS, pr.abandon_p, pr.pause_steps, pr.escape_min,
                                 pr.escape_max)
 

@@ -50,6 +50,7 @@ def update_vision(k_step, xy, heading, ghost, targets, picked, grid_nx, cell, ha
     rebuilt from the grid when it moves farther. The answer is the same as scanning all targets.
     """
     reach = math.sqrt(range2) + skin
+    draws = (0.0 < p_s2s < 1.0) or (0.0 < p_u2s < 1.0)  # else the chain is deterministic: no key needed
     for i in range(xy.shape[1]):
         if ghost[i] != 0.0:
             continue
@@ -63,7 +64,7 @@ def update_vision(k_step, xy, heading, ghost, targets, picked, grid_nx, cell, ha
             cand_at[0, i] = x
             cand_at[1, i] = y
         h = heading[i]
-        kr = rng.robot_key(k_step, i)
+        kr = rng.robot_key(k_step, i) if draws else np.uint64(0)
         m = 0
         for q in range(cand_cnt[i]):
             t = cand[i, q]
