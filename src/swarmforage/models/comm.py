@@ -32,7 +32,8 @@ import numpy as np
 from ..engine import rng
 from ..engine.jit import kernel_jit
 
-__all__ = ["exp_neg", "exp_neg_scaled", "EXP_SCALE", "EXP_NEG_MIN", "PAIR_REFRESH", "pair_refresh_steps", "sound_sums", "filter_sample", "intensity"]
+__all__ = ["exp_neg", "exp_neg_scaled", "EXP_SCALE", "EXP_NEG_MIN", "PAIR_REFRESH", "pair_refresh_steps",
+           "sound_sums", "filter_sample", "intensity"]
 
 #: :func:`exp_neg` is accurate (relative error < 1e-13) for arguments in [EXP_NEG_MIN, 0].
 EXP_NEG_MIN = -16.0
@@ -43,7 +44,7 @@ EXP_NEG_MIN = -16.0
 # FMA (none that numba targets today lacks it).
 @kernel_jit(fastmath={"contract"}, inline="always")
 def exp_neg_scaled(r):
-    """``exp(256·r)`` for ``r ∈ [−1/16, 0]``: the body of :func:`exp_neg`, for callers that fold the ``1/256`` into a constant.
+    """``exp(256·r)`` for ``r ∈ [−1/16, 0]``: :func:`exp_neg` for callers that fold its ``1/256`` into a constant.
 
     Degree-8 Taylor polynomial of ``exp(r)`` (remainder ``< (1/16)^9/9! = 4·10^-17``) in
     Estrin's scheme, then eight squarings, which multiply the polynomial's rounding error by
@@ -167,7 +168,7 @@ def sound_sums(k, xy, bcast, A0, Ae, alpha, use_exact_exp, refresh, pair_d, pair
 
 @kernel_jit(inline="always")
 def _add_source(j, x, y, alpha, use_exact_exp, d_row, e_row, E_k, E2_k):
-    """Source ``j``'s row computed exactly: ``e_ij = exp(−α·d_ij)`` into ``e_row``, ``d_ij`` into ``d_row``, added to ``E_k``, ``e²`` to ``E2_k``.
+    """Source ``j``'s row exactly: ``d_ij`` into ``d_row``, ``e_ij = exp(−α·d_ij)`` into ``e_row`` and ``E_k``, ``e²`` into ``E2_k``.
 
     The loop runs over every ``i`` (no branch, so it vectorises), the source's own term
     included; that term is ``exp(0) = 1`` exactly and is taken off again after the loop.
@@ -204,7 +205,7 @@ def _add_source(j, x, y, alpha, use_exact_exp, d_row, e_row, E_k, E2_k):
 
 @kernel_jit(inline="always")
 def _update_source(j, x, y, alpha, d_row, e_row, E_k, E2_k):
-    """Source ``j``'s row carried forward one step: ``e ← e·exp(u)``, ``u = α·(d_old − d_new)``, degree-5 Taylor factor.
+    """Source ``j``'s row carried one step: ``e ← e·exp(u)``, ``u = α·(d_old − d_new)``, degree-5 Taylor factor.
 
     The own term stays exactly 1 (``d = 0`` before and after, ``u = 0``, factor 1) and is taken
     off after the loop as in :func:`_add_source`.
