@@ -154,6 +154,8 @@ def sound_sums(k, xy, bcast, A0, Ae, alpha, use_exact_exp, refresh, pair_d, pair
             _update_source(j, x, y, alpha, pair_d[j], pair_e[j], E_k, E2_k)
         else:
             _add_source(j, x, y, alpha, use_exact_exp, pair_d[j], pair_e[j], E_k, E2_k)
+        E_k[j] -= 1.0  # the source's own term, exactly 1 (e^0) in both paths
+        E2_k[j] -= 1.0
         pair_at[j] = k
     for i in range(n):
         c_rep = n_rep - (1 if bcast[i] == 1 else 0)
@@ -171,7 +173,7 @@ def _add_source(j, x, y, alpha, use_exact_exp, d_row, e_row, E_k, E2_k):
     """Source ``j``'s row exactly: ``d_ij`` into ``d_row``, ``e_ij = exp(−α·d_ij)`` into ``e_row`` and ``E_k``, ``e²`` into ``E2_k``.
 
     The loop runs over every ``i`` (no branch, so it vectorises), the source's own term
-    included; that term is ``exp(0) = 1`` exactly and is taken off again after the loop.
+    included; that term is ``exp(0) = 1`` exactly and :func:`sound_sums` takes it off again.
     Inlined into :func:`sound_sums` (a call per source cost a third of the sums: the
     polynomial's constants were reloaded and the overlap checks redone each time), with
     ``−α/256`` computed once (:data:`EXP_SCALE`).
@@ -180,50 +182,45 @@ def _add_source(j, x, y, alpha, use_exact_exp, d_row, e_row, E_k, E2_k):
     yj = y[j]
     if use_exact_exp:
         for i in range(x.shape[0]):
-            dx = x[i] - xj
-            dy = y[i] - yj
-            d = np.sqrt(dx * dx + dy * dy)
-            e = np.exp(-alpha * d)
-            d_row[i] = d
-            e_row[i] = e
-            E_k[i] += e
-            E2_k[i] += e * e
+            d = _distance(x, y, i, xj, yj)
+            _keep(i, d, np.exp(-alpha * d), d_row, e_row, E_k, E2_k)
     else:
         a = -alpha * EXP_SCALE
         for i in range(x.shape[0]):
-            dx = x[i] - xj
-            dy = y[i] - yj
-            d = np.sqrt(dx * dx + dy * dy)
-            e = exp_neg_scaled(a * d)
-            d_row[i] = d
-            e_row[i] = e
-            E_k[i] += e
-            E2_k[i] += e * e
-    E_k[j] -= 1.0
-    E2_k[j] -= 1.0
+            d = _distance(x, y, i, xj, yj)
+            _keep(i, d, exp_neg_scaled(a * d), d_row, e_row, E_k, E2_k)
 
 
 @kernel_jit(inline="always")
 def _update_source(j, x, y, alpha, d_row, e_row, E_k, E2_k):
     """Source ``j``'s row carried one step: ``e ← e·exp(u)``, ``u = α·(d_old − d_new)``, degree-5 Taylor factor.
 
-    The own term stays exactly 1 (``d = 0`` before and after, ``u = 0``, factor 1) and is taken
-    off after the loop as in :func:`_add_source`.
+    The own term stays exactly 1 (``d = 0`` before and after, ``u = 0``, factor 1).
     """
     xj = x[j]
     yj = y[j]
     for i in range(x.shape[0]):
-        dx = x[i] - xj
-        dy = y[i] - yj
-        d = np.sqrt(dx * dx + dy * dy)
+        d = _distance(x, y, i, xj, yj)
         u = alpha * (d_row[i] - d)
         e = e_row[i] * (1.0 + u * (1.0 + u * (0.5 + u * (1.0 / 6.0 + u * (1.0 / 24.0 + u * (1.0 / 120.0))))))
-        d_row[i] = d
-        e_row[i] = e
-        E_k[i] += e
-        E2_k[i] += e * e
-    E_k[j] -= 1.0
-    E2_k[j] -= 1.0
+        _keep(i, d, e, d_row, e_row, E_k, E2_k)
+
+
+@kernel_jit(inline="always")
+def _distance(x, y, i, xj, yj):
+    """``|p_i − p_j|`` (m)."""
+    dx = x[i] - xj
+    dy = y[i] - yj
+    return np.sqrt(dx * dx + dy * dy)
+
+
+@kernel_jit(inline="always")
+def _keep(i, d, e, d_row, e_row, E_k, E2_k):
+    """Store listener ``i``'s distance and factor in its source's row; add ``e`` to ``E_k[i]``, ``e²`` to ``E2_k[i]``."""
+    d_row[i] = d
+    e_row[i] = e
+    E_k[i] += e
+    E2_k[i] += e * e
 
 
 @kernel_jit
