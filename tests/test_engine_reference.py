@@ -15,7 +15,7 @@ from swarmforage.worlds import WORLDS
 from .reference import RefRng, mix, reference_step
 from swarmforage.engine import rng as krng
 
-FLOAT_FIELDS_TOL = 1e-9  # kernel exp_neg vs np.exp differ by < 1e-13 relative; sums of ~36 terms of <= 350
+FLOAT_FIELDS_TOL = 1e-9  # kernel factors vs np.exp: < 1.2e-13 relative (exp_neg, carried rows); sums of ~36 terms <= 350
 
 
 def random_state(cfg: SimConfig, seed: int, routes=None):

@@ -285,9 +285,9 @@ def act_all(k, k_step, st, pr):
         else:
             rel = wrap(bearing - h)
             if abs(rel) <= 0.5 * math.pi:  # bumped: obstacle on the front half
-                begin_avoidance(i, rel, rng.robot_key(k_step, i), mode, st.avoid_from, aiming, turn_left, pause_left, run_left,
-                                pr.escape_every_bump, pr.kind == ALNS, pr.abandon_p, pr.pause_steps, pr.escape_min,
-                                pr.escape_max)
+                begin_avoidance(i, rel, rng.robot_key(k_step, i), mode, st.avoid_from, aiming, turn_left, pause_left,
+                                run_left, pr.escape_every_bump, pr.kind == ALNS, pr.abandon_p, pr.pause_steps,
+                                pr.escape_min, pr.escape_max)
 
 
 @kernel_jit(inline="always")

@@ -69,7 +69,7 @@ def exp_neg_scaled(r):
 EXP_SCALE = 0.00390625
 
 
-@kernel_jit(inline="always")
+@kernel_jit(fastmath={"contract"}, inline="always")
 def exp_neg(x):
     """``exp(x)`` for ``x ∈ [−16, 0]`` with only multiplies and adds, so loops over it vectorise.
 
