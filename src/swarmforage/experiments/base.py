@@ -141,7 +141,8 @@ class Experiment:
     warm : picklable ``warm()`` each worker calls once before its first run (e.g. load the
         compiled kernel), or ``None``.
     worlds, algorithms : allowed values of ``--worlds`` / ``--algorithms`` (empty = the option
-        does not apply); ``default_worlds`` / ``default_algorithms`` when not given.
+        does not apply); ``default_worlds`` / ``default_algorithms`` when not given (``None``,
+        the default: all allowed values).
     default_reps : repetitions per grid point (the study's 30).
     quick : the ``--quick`` variant.
     runs_of : share the runs (seeds and store rows) of another experiment, e.g. robustness
@@ -159,9 +160,9 @@ class Experiment:
     warm: Callable[[], None] | None = None
     figure: str = ""
     worlds: tuple[str, ...] = ()
-    default_worlds: tuple[str, ...] = ()
+    default_worlds: tuple[str, ...] | None = None
     algorithms: tuple[str, ...] = ()
-    default_algorithms: tuple[str, ...] = ()
+    default_algorithms: tuple[str, ...] | None = None
     default_reps: int = DEFAULT_REPS
     quick: QuickSettings = field(default_factory=lambda: QuickSettings(reps=3))
     runs_of: str | None = None
@@ -170,6 +171,10 @@ class Experiment:
     description: str = ""
 
     def __post_init__(self):
+        if self.default_worlds is None:
+            object.__setattr__(self, "default_worlds", tuple(self.worlds))
+        if self.default_algorithms is None:
+            object.__setattr__(self, "default_algorithms", tuple(self.algorithms))
         if self.run is None:  # the foraging simulation, resolved here to keep this module kernel-free
             from .runners import run_simulation, warm_simulation
 

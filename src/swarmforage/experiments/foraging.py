@@ -92,9 +92,7 @@ EXPERIMENT = Experiment(
     table=table,
     plot=plot,
     worlds=tuple(WORLDS),
-    default_worlds=tuple(WORLDS),
     algorithms=STUDY_ALGORITHMS,
-    default_algorithms=STUDY_ALGORITHMS,
     quick=QuickSettings(reps=5, max_time=4000.0),
     claims=(_faster_than_rw, _noise_filtered_close, _alns_fastest),
 )

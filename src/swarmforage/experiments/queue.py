@@ -98,9 +98,7 @@ EXPERIMENT = Experiment(
     table=table,
     plot=plot,
     worlds=tuple(WORLDS),
-    default_worlds=tuple(WORLDS),
     algorithms=ALGORITHMS,
-    default_algorithms=ALGORITHMS,
     quick=QuickSettings(reps=4, max_time=3000.0, worlds=("One50m", "Two50m", "Uniform50m")),
     claims=(_queue_helps, _q40_close_to_noiseless),
 )

@@ -143,8 +143,7 @@ def user_experiment(data: dict[str, Any], source: str = "<dict>") -> Experiment:
     world_axis = tuple(axes.get("world", ()))
     algorithm_axis = tuple(axes.get("algorithm", ()))
     return Experiment(name=name, title=meta.get("title") or f"user experiment {name}", grid=grid, table=table,
-                      plot=plot, worlds=world_axis, default_worlds=world_axis, algorithms=algorithm_axis,
-                      default_algorithms=algorithm_axis, default_reps=reps, quick=quick,
+                      plot=plot, worlds=world_axis, algorithms=algorithm_axis, default_reps=reps, quick=quick,
                       description=f"from {source}")
 
 
