@@ -1,0 +1,33 @@
+"""Write ``tests/golden/runs.jsonl`` from the current code (see :mod:`tests.golden.cases`)."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from swarmforage import SimConfig, simulate
+
+from .cases import CASES
+
+OUT = Path(__file__).with_name("runs.jsonl")
+
+
+def golden_line(name: str, profile: str, sections: dict, seed: int) -> str:
+    """The case name and the full result JSON, version neutralised."""
+    result = simulate(SimConfig.from_profile(profile, **sections), seed)
+    d = json.loads(result.to_json())
+    d["version"] = "golden"
+    return json.dumps({"case": name, "result": d}, sort_keys=True, separators=(",", ":"))
+
+
+def main() -> None:
+    lines = []
+    for k, case in enumerate(CASES):
+        lines.append(golden_line(*case))
+        print(f"{k + 1}/{len(CASES)} {case[0]}", file=sys.stderr)
+    OUT.write_text("\n".join(lines) + "\n")
+
+
+if __name__ == "__main__":
+    main()
