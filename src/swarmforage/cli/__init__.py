@@ -12,6 +12,7 @@ import importlib
 import sys
 
 from ..config import ConfigError
+from ..version import code_version
 
 #: Modules that contribute commands, in the order ``--help`` lists them.
 COMMAND_MODULES = (
@@ -29,6 +30,7 @@ class UsageError(Exception):
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="swarmforage", description="Swarm foraging simulator and experiment toolkit (RepAtt study).")
+    parser.add_argument("--version", action="version", version=f"swarmforage {code_version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for name in COMMAND_MODULES:
