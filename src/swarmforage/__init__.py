@@ -15,9 +15,13 @@ from .version import __version__
 __all__ = ["SimConfig", "ConfigError", "RunResult", "simulate", "__version__"]
 
 
-def __getattr__(name):  # lazy: the viewers import matplotlib
+def __getattr__(name):  # lazy: the viewers import matplotlib, the batch API pandas
     if name in ("record", "animate"):
         from . import viz
 
         return getattr(viz, name)
+    if name == "sweep":
+        from .batch import sweep
+
+        return sweep
     raise AttributeError(name)

@@ -1,0 +1,174 @@
+"""Sweeps from Python into pandas DataFrames (the batch API), on the experiment machinery.
+
+::
+
+    import swarmforage as sf
+    df = sf.sweep(sf.SimConfig(), axes={"world": ["One50m", "Uniform50m"],
+                                        "comm.queue": [1, 40]}, reps=3)
+    df.groupby(["world", "comm.queue"]).t_90.mean()
+
+``sweep`` builds a user experiment (:mod:`swarmforage.experiments.user`) from the base
+configuration and the axes, runs it with the same resumable driver as ``swarmforage
+experiment`` (:func:`~swarmforage.experiments.sweep.run_sweep`) into a real SQLite ledger —
+the ``store`` you give (rerunning continues where it stopped and recomputes nothing), or a
+temporary one — and returns one row per run (:func:`runs_frame`). Each run's seed derives from
+(experiment name, configuration, repetition) exactly as on the command line, so the same call
+gives the same frame with any executor or worker count.
+
+Rows (:func:`result_row`): the axis labels, ``rep``, ``seed``, ``run_key``, the main
+configuration fields as ``section.field`` (explicit target and start lists left out), and every
+metric: ``t_90``, ``t_end``, ``censored``, ``picked``, ``delivered``, ``steps``, the swarm's mean
+``distance_m`` per robot, and per state and signal the mean seconds per robot
+(``time_searching_s`` …, ``broadcast_repulsion_s`` …).
+
+Calling ``sweep`` from a plain script needs no ``if __name__ == "__main__"`` guard: worker
+processes are started with ``spawn`` while the calling script is hidden from them (they run
+swarmforage's own run function and never re-execute the caller).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any, Iterator, Mapping
+
+from .config import ConfigError, SimConfig
+
+__all__ = ["sweep", "result_row", "runs_frame"]
+
+#: Per-robot arrays of a result summarised as a mean over robots, by column prefix.
+_STATE_NAMES = ("searching", "acquiring", "homing", "avoiding", "picking", "parked")
+_SIGNAL_NAMES = ("repulsion", "attraction")
+_SCALARS = ("t_90", "t_end", "censored", "picked", "delivered", "steps", "seed")
+
+
+def _mean(values) -> float:
+    vals = [v for v in values if v is not None and math.isfinite(v)]
+    return sum(vals) / len(vals) if vals else math.nan
+
+
+def config_columns(config: Mapping[str, Any]) -> dict[str, Any]:
+    """A config dict (:meth:`SimConfig.to_dict`) as ``section.field`` columns, lists left out."""
+    out: dict[str, Any] = {"profile": config.get("profile")}
+    for section, values in config.items():
+        if isinstance(values, dict):
+            for name, value in values.items():
+                if not isinstance(value, (list, tuple, dict)):
+                    out[f"{section}.{name}"] = value
+    return out
+
+
+def result_row(result: Mapping[str, Any]) -> dict[str, Any]:
+    """One flat row of a result dict (:meth:`RunResult.to_dict`): metrics, then config columns."""
+    row: dict[str, Any] = {k: result.get(k) for k in _SCALARS}
+    row["t_90"] = math.nan if row["t_90"] is None else float(row["t_90"])
+    row["distance_m"] = _mean(result.get("robot_distance") or ())
+    for name in _STATE_NAMES:
+        row[f"time_{name}_s"] = _mean((result.get("time_in_state") or {}).get(name) or ())
+    for name in _SIGNAL_NAMES:
+        row[f"broadcast_{name}_s"] = _mean((result.get("broadcast_time") or {}).get(name) or ())
+    row["version"] = result.get("version")
+    if "config" in result:
+        row.update(config_columns(result["config"]))
+    return row
+
+
+def runs_frame(store, experiment: str | None = None):
+    """Every stored run (of ``experiment``, or all) as a DataFrame: labels, rep, keys, :func:`result_row`."""
+    import pandas as pd
+
+    names = [experiment] if experiment is not None else store.experiments()
+    rows = []
+    for name in names:
+        for run in store.runs(name, with_results=True):
+            row: dict[str, Any] = {"experiment": run.experiment, **run.labels, "rep": run.rep, "run_key": run.run_key}
+            row.update(result_row(run.result or {}))
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+@contextlib.contextmanager
+def _caller_hidden_from_spawn() -> Iterator[None]:
+    """Spawned workers re-run ``__main__`` from its file; hide the file so a guard-less script is not re-run.
+
+    (multiprocessing's spawn preparation imports the parent's main module by ``__spec__`` name or
+    ``__file__``; workers here only need swarmforage's modules, which they import by name.)
+    """
+    main = sys.modules.get("__main__")
+    saved = {k: getattr(main, k) for k in ("__file__", "__spec__") if main is not None and hasattr(main, k)}
+    try:
+        for k in saved:
+            if k == "__file__":
+                delattr(main, k)
+            else:
+                setattr(main, k, None)
+        yield
+    finally:
+        for k, v in saved.items():
+            setattr(main, k, v)
+
+
+def sweep(base: SimConfig, axes: Mapping[str, list], reps: int = 3, *, workers: int | None = None,
+          store: str | Path | None = None, executor: str = "local", scheduler: str | None = None,
+          name: str = "sweep", max_time: float | None = None, progress: bool = True):
+    """Run ``reps`` repetitions of every point of the grid ``axes`` over ``base``; one DataFrame row per run.
+
+    Parameters
+    ----------
+    base : the configuration every point starts from.
+    axes : ``{"world": [...], "algorithm": [...], "section.field": [...]}`` — the grid is their
+        product, in this order (the axes of a user experiment TOML file).
+    reps : repetitions per point.
+    workers : worker processes (default: one per core).
+    store : a ledger path to keep (and resume) the runs in; ``None`` uses a temporary one.
+    executor : ``"local"`` processes or ``"dask"`` (``scheduler`` address, or a local cluster).
+    name : the experiment name, which is the seed namespace and the ledger's ``experiment``.
+    max_time : override ``run.max_time`` (s) of every point.
+    progress : show a progress bar (``tqdm.auto``: a widget in Jupyter).
+    """
+    from .executors import make_executor
+    from .experiments.base import GridOptions
+    from .experiments.sweep import run_sweep
+    from .experiments.user import user_experiment
+    from .store import open_store
+
+    if not isinstance(base, SimConfig):
+        raise ConfigError("base", type(base).__name__, "must be a SimConfig")
+    if not isinstance(axes, Mapping) or not axes:
+        raise ConfigError("axes", axes, "must map at least one axis (world, algorithm or section.field) to values")
+    experiment = user_experiment({"experiment": {"name": name, "reps": reps}, "base": base.to_dict(),
+                                  "axes": {k: list(v) for k, v in axes.items()}}, source="sweep()")
+    options = GridOptions(max_time=max_time)
+    runner = make_executor(executor, workers, scheduler)
+    with contextlib.ExitStack() as stack:
+        if store is None:
+            store = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="swarmforage-sweep-"))) / "runs.sqlite"
+        ledger = stack.enter_context(open_store(store))
+        bar = None
+        if progress:
+            from .progress import bar as make_bar
+
+            bar = stack.enter_context(make_bar(len(experiment.specs(options)), name))
+
+        def report(p) -> None:
+            if bar is not None:
+                bar.n = p.done + p.failed
+                bar.set_postfix_str(f"{p.reused} stored, {p.failed} failed" if p.failed else f"{p.reused} stored",
+                                    refresh=False)
+                bar.refresh()
+
+        stack.enter_context(_caller_hidden_from_spawn())
+        outcome = run_sweep(experiment, ledger, runner, options, progress=report)
+        if outcome.interrupted:
+            raise KeyboardInterrupt(f"sweep interrupted: {outcome.reused + outcome.added} of {outcome.total} runs "
+                                    "stored; call again with the same store to continue")
+        if outcome.failed:
+            raise RuntimeError(f"{outcome.failed} runs failed (not stored): " + "; ".join(outcome.errors))
+        keys = {s.run_key for s in experiment.specs(options)}
+        frame = runs_frame(ledger, experiment.namespace)
+    frame = frame[frame["run_key"].isin(keys)]
+    sort = [k for k in axes] + ["rep"]
+    return frame.sort_values(sort, kind="stable").reset_index(drop=True)
