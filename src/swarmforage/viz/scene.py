@@ -58,6 +58,11 @@ __all__ = [
     "draw_status",
     "status_text",
     "draw_legend",
+    "caption_parts",
+    "caption_text",
+    "draw_caption",
+    "scale_bar_length",
+    "draw_scale_bar",
     "draw_frame",
 ]
 
@@ -116,7 +121,7 @@ class TargetArtists:
 
 
 # --------------------------------------------------------------------------- axes
-def make_axes(size_px: int = 800, dpi: float = 100.0, frame: tuple[float, float, float, float] = (0.03, 0.03, 0.94, 0.86),
+def make_axes(size_px: int = 800, dpi: float = 100.0, frame: tuple[float, float, float, float] = (0.03, 0.045, 0.94, 0.845),
               height_px: int | None = None) -> Axes:
     """A fresh figure of ``size_px`` × ``height_px`` pixels (Agg canvas, no pyplot) with one axes.
 
@@ -125,7 +130,8 @@ def make_axes(size_px: int = 800, dpi: float = 100.0, frame: tuple[float, float,
     size_px : width of the image in pixels (and its height unless ``height_px`` is given).
     dpi : dots per inch (fonts are sized in points, so this sets their pixel size).
     frame : the axes rectangle ``(left, bottom, width, height)`` in figure fractions; the
-        default leaves a strip at the top for the clock and the legend.
+        default leaves a strip at the top for the clock and the legend, and one at the
+        bottom for the caption.
     height_px : height of the image in pixels (default ``size_px``).
     """
     height_px = size_px if height_px is None else height_px
@@ -272,6 +278,76 @@ def draw_legend(ax: Axes, signals: bool = True, ncol: int | None = None):
                      labelspacing=0.3)
 
 
+# --------------------------------------------------------------------------- caption and scale bar
+def caption_parts(config, seed: int) -> dict[str, str]:
+    """What a picture of a run names: world, controller, gains, comm, vision and seed, as short strings.
+
+    Gains and comm are ``"–"`` for controllers that neither broadcast nor listen (Random
+    Walk, route following): the configuration still holds them, but they do not act. Vision is
+    ``"perfect"`` for the chain P_s2s = P_u2s = 1, else its preset name or the two
+    probabilities, then the update rate and (when narrower than 360°) the field of view.
+    A part the configuration does not have is left out, so a caption never fails a picture.
+    """
+    parts: dict[str, str] = {}
+    for key, get in (("world", lambda c: c.world.name), ("controller", lambda c: c.controller.kind)):
+        try:
+            parts[key] = str(get(config))
+        except AttributeError:
+            pass
+    listens = parts.get("controller") == "repatt"
+    for key, get in (("gains", lambda c: c.controller.gains), ("comm", lambda c: c.comm.notation)):
+        try:
+            parts[key] = str(get(config)) if listens else "\u2013"
+        except AttributeError:
+            pass
+    try:
+        v = config.vision
+        chain = ("perfect" if v.p_s2s == 1.0 and v.p_u2s == 1.0 else
+                 v.preset or f"P_s2s {v.p_s2s:g}, P_u2s {v.p_u2s:g}")
+        fov = f", FoV {v.fov_deg:g}\u00b0" if v.fov_deg < 360.0 else ""
+        parts["vision"] = f"{chain} @ {v.rate_hz:g} Hz{fov}"
+    except AttributeError:
+        pass
+    parts["seed"] = str(int(seed))
+    return parts
+
+
+def caption_text(config, seed: int) -> str:
+    """One line: ``One50m · repatt · gains A4m100d-R1m10d · comm N100-Q40 · vision perfect @ 40 Hz · seed 1``."""
+    parts = caption_parts(config, seed)
+    head = [parts[k] for k in ("world", "controller") if k in parts]
+    tail = [f"{k} {parts[k]}" for k in ("gains", "comm", "vision", "seed") if k in parts]
+    return " \u00b7 ".join(head + tail)
+
+
+def draw_caption(ax: Axes, text: str) -> Text:
+    """``text`` centred below the axes (the strip :func:`make_axes` leaves at the bottom)."""
+    return ax.text(0.5, -0.012, text, transform=ax.transAxes, ha="center", va="top", fontsize=9, color="#333333",
+                   clip_on=False)
+
+
+def scale_bar_length(arena_side: float) -> float:
+    """Largest 1, 2 or 5 × 10^k m not above a fifth of the arena side (10 m for 50 m, 20 m for 100 m)."""
+    x = arena_side / 5.0
+    p = 10.0 ** np.floor(np.log10(x))
+    return float(max(m * p for m in (1.0, 2.0, 5.0) if m * p <= x * (1 + 1e-12)))
+
+
+def draw_scale_bar(ax: Axes, arena_side: float) -> tuple[Line2D, Text]:
+    """A bar of :func:`scale_bar_length` m along the bottom-left corner of the arena, labelled in metres.
+
+    Drawn in data coordinates, so it stays true to scale whatever the picture size.
+    """
+    length = scale_bar_length(arena_side)
+    half = arena_side / 2.0
+    x0, y0 = -half + 0.02 * arena_side, -half + 0.025 * arena_side
+    bar = Line2D([x0, x0 + length], [y0, y0], color="black", linewidth=2.5, solid_capstyle="butt", zorder=7)
+    ax.add_line(bar)
+    label = ax.text(x0 + length / 2.0, y0 + 0.008 * arena_side, f"{length:g} m", ha="center", va="bottom",
+                    fontsize=9, zorder=7)
+    return bar, label
+
+
 # --------------------------------------------------------------------------- a whole frame
 class Scene:
     """All artists of one recording on one axes; :meth:`update` shows snapshot ``f``.
@@ -295,6 +371,8 @@ class Scene:
         rec = recording
         draw_arena(self.ax, rec.arena_side, rec.nest_radius)
         draw_legend(self.ax)
+        draw_scale_bar(self.ax, rec.arena_side)
+        draw_caption(self.ax, caption_text(rec.config, rec.seed))
         note = f"robots drawn ×{robot_scale:.1f}" if abs(robot_scale - 1.0) > 1e-6 else ""
         self.targets = draw_targets(self.ax, rec.targets, rec.picked[frame], animated=animated)
         self.robots = draw_robots(self.ax, rec.pos[frame], rec.heading[frame], rec.state[frame], rec.broadcast[frame],
