@@ -129,6 +129,12 @@ class Recording:
         """Simulated time spanned by the snapshots, ``times[-1] − times[0]`` (s)."""
         return float(self.times[-1] - self.times[0])
 
+    def _repr_html_(self) -> str:
+        """The interactive player, inline in a notebook (:func:`swarmforage.viz.player.recording_html`)."""
+        from .viz.player import recording_html
+
+        return recording_html(self)
+
 
 def check_arrays(arrays: dict[str, Any], source: str) -> None:
     """Check that the frame arrays of a recording agree in shape and range.

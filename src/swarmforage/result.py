@@ -76,6 +76,10 @@ class RunResult:
     def to_json(self) -> str:
         return json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
 
+    def _repr_html_(self) -> str | None:
+        """In a notebook, the run's player when it has a recording (``None``: plain repr)."""
+        return None if self.recording is None else self.recording._repr_html_()
+
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> "RunResult":
         """Inverse of :meth:`to_dict`."""

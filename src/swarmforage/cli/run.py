@@ -18,6 +18,7 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true", help="print exactly one JSON object")
     p.add_argument("--record", metavar="NPZ", default=None, help="save a recording of the run (see 'animate')")
     p.add_argument("--record-every", type=float, default=0.5, metavar="S", help="recording interval, simulated s")
+    p.add_argument("--view", metavar="HTML", default=None, help="write an interactive player page of the run (see 'view')")
     p.set_defaults(handler=cmd_run)
 
     p = sub.add_parser("worlds", help="list the named worlds")
@@ -130,9 +131,13 @@ def cmd_run(args) -> int:
     if args.seed < 0:
         raise ConfigError("--seed", args.seed, "must be a non-negative integer")
     progress = None if args.json else _live_progress(config)
-    record_every = args.record_every if args.record else None
+    record_every = args.record_every if args.record or args.view else None
     if args.record:
         _check_writable(args.record)
+    if args.view:
+        from ..viz.player import check_html_out
+
+        check_html_out(args.view, "--view")
     routes = None
     if config.controller.kind == "alns":  # plan first (cached), showing the planner's progress
         from ..planning import routes_for
@@ -147,6 +152,10 @@ def cmd_run(args) -> int:
         from ..recording import save
 
         save(result.recording, args.record)
+    if args.view:
+        from ..viz.player import write_player
+
+        write_player(result.recording, args.view)
     if args.json:
         print(result.to_json())
         return 0
@@ -160,6 +169,8 @@ def cmd_run(args) -> int:
     print(f"  simulated {result.t_end:.1f} s in {result.steps} steps")
     if args.record:
         print(f"  recording {args.record}")
+    if args.view:
+        print(f"  player    {args.view}")
     return 0
 
 

@@ -1,6 +1,9 @@
-"""``swarmforage animate`` and ``swarmforage show-world``: thin wrappers over :mod:`swarmforage.viz`.
+"""``animate``, ``show-world``, ``view`` and ``serve``: thin wrappers over :mod:`swarmforage.viz`.
 
 ::
+
+    swarmforage view run.npz --out run.html       # self-contained interactive player page
+    swarmforage serve --store results.sqlite [--port 8000] [--record-every 0.5]
 
     swarmforage animate run.npz --out run.mp4 [--fps 20] [--speed 30] [--size 800] [--quiet]
     swarmforage show-world One50m --out world.png [--robots 36] [--layout CSV] [--starts CSV]
@@ -19,7 +22,7 @@ from .common import world_from_args
 
 
 def register(subparsers) -> None:
-    """Add the ``animate`` and ``show-world`` commands."""
+    """Add the ``animate``, ``show-world``, ``view`` and ``serve`` commands."""
     p = subparsers.add_parser("animate", help="render a recording (.npz) as a GIF or MP4 video",
                               description="Render a recording written by `swarmforage run --record` as a video. "
                                           "Frames: ceil(duration x fps / speed), each showing the nearest earlier snapshot.")
@@ -42,6 +45,24 @@ def register(subparsers) -> None:
     p.add_argument("--starts", default=None, metavar="CSV", help="replace the start poses with x,y,yaw rows from CSV")
     p.set_defaults(handler=_show_world)
 
+    p = subparsers.add_parser("view", help="write a recording (.npz) as a self-contained interactive HTML player",
+                              description="Write one HTML file (no server, no network) that plays a recording: "
+                                          "play/pause, step, scrub, speed, layers, robot details on hover.")
+    p.add_argument("recording", metavar="RUN.npz", help="recording file (swarmforage run --record)")
+    p.add_argument("--out", required=True, metavar="HTML", help="output .html")
+    p.set_defaults(handler=_view)
+
+    p = subparsers.add_parser("serve", help="browse a results ledger in a local web page and replay any stored run",
+                              description="Serve a read-only page over a ledger: experiments, grid points and runs "
+                                          "(filter by label, sort by t_90); a chosen run is re-simulated from its "
+                                          "stored configuration and seed and played.")
+    p.add_argument("--store", required=True, metavar="SQLITE", help="results ledger")
+    p.add_argument("--port", type=int, default=8000, help="TCP port (default 8000; 0 = any free port)")
+    p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1; localhost only)")
+    p.add_argument("--record-every", type=float, default=0.5, metavar="S",
+                   help="replay recording interval, simulated s (default 0.5)")
+    p.set_defaults(handler=_serve)
+
 
 def _animate(args: argparse.Namespace) -> int:
     from ..viz.animate import animate
@@ -49,6 +70,26 @@ def _animate(args: argparse.Namespace) -> int:
     info = animate(args.recording, args.out, fps=args.fps, speed=args.speed, size=args.size, progress=not args.quiet)
     print(f"wrote {info.path}: {info.n_frames} frames, {info.width}x{info.height} px, {info.video_seconds:.1f} s of "
           f"video at {info.fps:g} fps ({info.speed:g} simulated s per video s), rendered in {info.render_seconds:.1f} s")
+    return 0
+
+
+def _view(args: argparse.Namespace) -> int:
+    from ..viz.player import write_player
+
+    info = write_player(args.recording, args.out)
+    print(f"wrote {info.path}: {info.n_frames} frames, {info.bytes / 1e6:.2f} MB, built in {info.build_seconds:.2f} s")
+    return 0
+
+
+def _serve(args: argparse.Namespace) -> int:
+    from ..viz.server import serve
+
+    if not 0 <= args.port <= 65535:
+        raise UsageError(f"--port {args.port}: must be in [0, 65535]")
+    if not args.record_every > 0:
+        raise UsageError(f"--record-every {args.record_every}: must be > 0 simulated seconds")
+    serve(args.store, host=args.host, port=args.port, record_every=args.record_every,
+          announce=lambda line: print(line, flush=True))
     return 0
 
 
