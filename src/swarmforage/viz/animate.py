@@ -42,6 +42,7 @@ from typing import IO
 
 import numpy as np
 
+from ..atomic import atomic_target
 from ..config import ConfigError
 from ..recording import Recording, check_writable, load
 from .scene import Scene, make_axes
@@ -245,30 +246,63 @@ class _GifWriter:
 
 
 class _Mp4Writer:
-    """H.264 MP4 through the ``imageio-ffmpeg`` ffmpeg binary, raw RGBA frames piped in."""
+    """H.264 MP4 by the ``imageio-ffmpeg`` ffmpeg binary, raw RGBA frames piped to its stdin.
+
+    ffmpeg runs as our own subprocess so that its exit status is checked: a write that
+    fails inside ffmpeg (file-size limit, full disk) raises :class:`OSError` at
+    :meth:`write` (broken pipe) or :meth:`close` (non-zero exit), never passes silently.
+    """
 
     def __init__(self, path: Path, fps: float, width: int, height: int):
+        import subprocess
+
         import imageio_ffmpeg
 
-        self._gen = imageio_ffmpeg.write_frames(
-            str(path), (width, height), pix_fmt_in="rgba", pix_fmt_out="yuv420p", fps=fps, codec="libx264",
-            quality=7, macro_block_size=2, ffmpeg_log_level="error",
-            output_params=["-preset", "veryfast", "-movflags", "+faststart"])
-        self._gen.send(None)
+        cmd = [imageio_ffmpeg.get_ffmpeg_exe(), "-y", "-v", "error", "-f", "rawvideo", "-vcodec", "rawvideo",
+               "-s", f"{width}x{height}", "-pix_fmt", "rgba", "-r", f"{fps:g}", "-i", "-", "-an",
+               "-vcodec", "libx264", "-pix_fmt", "yuv420p", "-crf", "15", "-preset", "veryfast",
+               "-movflags", "+faststart", "-f", "mp4", str(path)]
+        self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
         self._last: np.ndarray | None = None
 
     def write(self, rgba: np.ndarray) -> None:
         self._last = rgba
-        self._gen.send(rgba)
+        self._send(rgba)
 
     def repeat(self) -> None:
-        self._gen.send(self._last)
+        self._send(self._last)
+
+    def _send(self, rgba) -> None:
+        try:
+            self._proc.stdin.write(memoryview(np.ascontiguousarray(rgba)).cast("B"))
+        except OSError:
+            self._proc.kill()
+            raise OSError(f"ffmpeg stopped: {self._reason()}") from None
+
+    def _reason(self) -> str:
+        import signal
+
+        self._proc.wait()
+        err = (self._proc.stderr.read() or b"").decode(errors="replace").strip().splitlines()
+        rc = self._proc.returncode
+        if rc < 0:
+            name = signal.Signals(-rc).name
+            why = " (file size limit exceeded)" if name == "SIGXFSZ" else ""
+            return f"killed by {name}{why}"
+        return err[-1] if err else f"exit status {rc}"
 
     def close(self) -> None:
-        self._gen.close()
+        try:
+            self._proc.stdin.close()
+        except OSError:
+            pass
+        if self._proc.wait() != 0:
+            raise OSError(f"ffmpeg failed: {self._reason()}")
 
     def abort(self) -> None:
-        self._gen.close()
+        if self._proc.poll() is None:
+            self._proc.kill()
+        self._proc.wait()
 
 
 # --------------------------------------------------------------------------- the public function
@@ -316,26 +350,27 @@ def animate(recording_or_path: Recording | str | os.PathLike, out: str | os.Path
         raise ConfigError("out", str(out), f"a GIF of {len(indices)} frames at {width}x{height} px would need "
                           f"{len(indices) * width * height / 1e9:.1f} GB of memory (limit {_GIF_MAX_BYTES / 1e9:g} GB): "
                           "write .mp4, or raise --speed or lower --size")
-    # write beside the target and rename at the end: an interrupted render leaves no half video at `out`
-    partial = path.with_name(f".{path.stem}.partial{path.suffix}")
+    # write beside the target and rename at the end: a failed or interrupted render leaves `out` as it was
     bar = _Progress(len(indices), (progress_stream or sys.stderr) if progress else None, f"animate {path.name}")
     writer = None
     try:
-        writer = _GifWriter(partial, fps) if fmt == ".gif" else _Mp4Writer(partial, fps, width, height)
-        for k, (_, rgba, repeated) in enumerate(frames):
-            if repeated:
-                writer.repeat()
-            else:
-                writer.write(rgba)
-            bar(k + 1)
-        writer.close()
-        os.replace(partial, path)
+        with atomic_target(path, fmt) as partial:
+            writer = _GifWriter(partial, fps) if fmt == ".gif" else _Mp4Writer(partial, fps, width, height)
+            for k, (_, rgba, repeated) in enumerate(frames):
+                if repeated:
+                    writer.repeat()
+                else:
+                    writer.write(rgba)
+                bar(k + 1)
+            writer.close()
+            writer = None
     except BaseException as exc:
         if writer is not None:
             writer.abort()
-        partial.unlink(missing_ok=True)
         if isinstance(exc, OSError):
-            raise ConfigError("out", str(out), f"could not be written ({exc})") from None
+            reason = (exc.strerror or str(exc)).strip().splitlines()
+            raise ConfigError("out", str(out), f"could not be written ({reason[0] if reason else type(exc).__name__}); "
+                              "the file there, if any, is unchanged") from None
         raise
     return AnimationInfo(path, len(indices), float(fps), float(speed), int(width), int(height),
                          len(indices) / float(fps), time.perf_counter() - t0)

@@ -121,7 +121,7 @@ class TargetArtists:
 
 
 # --------------------------------------------------------------------------- axes
-def make_axes(size_px: int = 800, dpi: float = 100.0, frame: tuple[float, float, float, float] = (0.03, 0.045, 0.94, 0.845),
+def make_axes(size_px: int = 800, dpi: float = 100.0, frame: tuple[float, float, float, float] = (0.03, 0.065, 0.94, 0.825),
               height_px: int | None = None) -> Axes:
     """A fresh figure of ``size_px`` × ``height_px`` pixels (Agg canvas, no pyplot) with one axes.
 
@@ -321,8 +321,8 @@ def caption_text(config, seed: int) -> str:
 
 
 def draw_caption(ax: Axes, text: str) -> Text:
-    """``text`` centred below the axes (the strip :func:`make_axes` leaves at the bottom)."""
-    return ax.text(0.5, -0.012, text, transform=ax.transAxes, ha="center", va="top", fontsize=9, color="#333333",
+    """``text`` centred in the strip below the axes, under the scale bar (see :func:`make_axes`)."""
+    return ax.text(0.5, -0.045, text, transform=ax.transAxes, ha="center", va="top", fontsize=9, color="#333333",
                    clip_on=False)
 
 
@@ -334,17 +334,21 @@ def scale_bar_length(arena_side: float) -> float:
 
 
 def draw_scale_bar(ax: Axes, arena_side: float) -> tuple[Line2D, Text]:
-    """A bar of :func:`scale_bar_length` m along the bottom-left corner of the arena, labelled in metres.
+    """A bar of :func:`scale_bar_length` m just below the arena's bottom-left corner, labelled in metres.
 
-    Drawn in data coordinates, so it stays true to scale whatever the picture size.
+    Its length is in data coordinates (true to scale at any picture size); it sits outside
+    the walls so it never hides a target.
     """
+    from matplotlib.transforms import blended_transform_factory
+
     length = scale_bar_length(arena_side)
-    half = arena_side / 2.0
-    x0, y0 = -half + 0.02 * arena_side, -half + 0.025 * arena_side
-    bar = Line2D([x0, x0 + length], [y0, y0], color="black", linewidth=2.5, solid_capstyle="butt", zorder=7)
+    x0 = -arena_side / 2.0
+    where = blended_transform_factory(ax.transData, ax.transAxes)  # x in m, y in axes fractions
+    bar = Line2D([x0, x0 + length], [-0.018, -0.018], transform=where, color="black", linewidth=2.5,
+                 solid_capstyle="butt", clip_on=False)
     ax.add_line(bar)
-    label = ax.text(x0 + length / 2.0, y0 + 0.008 * arena_side, f"{length:g} m", ha="center", va="bottom",
-                    fontsize=9, zorder=7)
+    label = ax.text(x0 + length * 1.04, -0.018, f"{length:g} m", transform=where, ha="left", va="center",
+                    fontsize=9, clip_on=False)
     return bar, label
 
 

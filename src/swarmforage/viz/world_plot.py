@@ -14,6 +14,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.lines import Line2D
 
+from ..atomic import atomic_target
 from ..config import ConfigError, SimConfig, WorldConfig
 from ..recording import check_writable
 from ..worlds import WORLDS, resolve_starts, resolve_targets
@@ -128,7 +129,9 @@ def save_world(world: WorldConfig | SimConfig | str, path: str | os.PathLike, n_
     check_writable(out, "out")
     ax = plot_world(world, n_robots=n_robots, ax=_world_axes(size))
     try:
-        ax.figure.savefig(out)
+        with atomic_target(out, out.suffix) as tmp:  # a failed write leaves any earlier picture untouched
+            ax.figure.savefig(tmp, format=out.suffix[1:].lower())
     except OSError as exc:
-        raise ConfigError("out", str(path), f"could not be written ({exc.strerror or exc})") from None
+        raise ConfigError("out", str(path), f"could not be written ({exc.strerror or exc}); "
+                          "the file there, if any, is unchanged") from None
     return out
