@@ -148,7 +148,7 @@ def recording_html(rec: Recording, speed: float = DEFAULT_SPEED, element_id: str
 def player_document(rec: Recording, title: str | None = None, speed: float = DEFAULT_SPEED) -> str:
     """A whole HTML page holding the player for ``rec`` (title: the caption)."""
     title = title or f"swarmforage: {caption_text(rec.config, rec.seed)}"
-    return ("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+    return ("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<link rel=\"icon\" href=\"data:,\">\n"
             f"<title>{html.escape(title)}</title>\n</head>\n<body>\n"
             f"{recording_html(rec, speed, element_id='swarmforage-player')}</body>\n</html>\n")
 

@@ -53,7 +53,8 @@ from starlette.routing import Route
 from ..config import ConfigError, SimConfig
 from ..store import StoredRun, open_store
 
-__all__ = ["create_app", "ReplayCache", "Replay", "serve", "bind_socket", "LOCAL_HOSTS", "ROW_LIMIT"]
+__all__ = ["create_app", "ReplayCache", "Replay", "serve", "serve_in_thread", "RunningServer", "bind_socket",
+           "LOCAL_HOSTS", "ROW_LIMIT"]
 
 #: Host names the server answers to.
 LOCAL_HOSTS = ("127.0.0.1", "localhost")
@@ -239,7 +240,8 @@ form.filter label { margin-right: 12px; }
 
 
 def _page(title: str, body: str) -> str:
-    return (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{html.escape(title)}</title>"
+    return (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><link rel=\"icon\" href=\"data:,\">"
+            f"<title>{html.escape(title)}</title>"
             f"<style>{_CSS}</style></head><body>\n<p><a href=\"/\">swarmforage ledger</a></p>\n"
             f"<h1>{html.escape(title)}</h1>\n{body}\n</body></html>\n")
 
@@ -379,7 +381,8 @@ def create_app(store: str | Path, record_every: float = 0.5, cache_size: int = 8
         run = ledger.run(request.path_params["key"])
         rep = replays.get(run)
         return JSONResponse({**_run_json(run), "replay_t_90": rep.replay_t_90, "matches": rep.matches,
-                             "replay_seconds": rep.seconds, "frames": rep.recording.n_frames})
+                             "replay_seconds": rep.seconds, "frames": rep.recording.n_frames,
+                             "recorded_until": float(rep.recording.times[-1])})
 
     routes = [Route("/", guarded(index)), Route("/runs", guarded(runs_page)), Route("/api/runs", guarded(runs_api)),
               Route("/run/{key}", guarded(run_page)), Route("/api/run/{key}", guarded(run_api))]
@@ -400,6 +403,45 @@ def bind_socket(host: str = "127.0.0.1", port: int = 8000) -> socket.socket:
         raise ConfigError("--port", port, f"must be a free port on {host} ({exc.strerror or exc})") from None
     sock.listen(64)
     return sock
+
+
+class RunningServer:
+    """A ledger browser serving from a background thread (:func:`serve_in_thread`); :meth:`stop` ends it."""
+
+    def __init__(self, app: Starlette, sock: socket.socket):
+        import uvicorn
+
+        self.app, self._sock = app, sock
+        host, port = sock.getsockname()[:2]
+        self.url = f"http://{host}:{port}"
+        self._server = uvicorn.Server(uvicorn.Config(app, log_level="warning", lifespan="off"))
+        self._thread = threading.Thread(target=self._server.run, kwargs={"sockets": [sock]}, daemon=True,
+                                        name="swarmforage-serve")
+        self._thread.start()
+        while not self._server.started and self._thread.is_alive():
+            self._thread.join(0.01)
+        if not self._server.started:
+            raise RuntimeError("the ledger browser did not start")
+
+    def stop(self) -> None:
+        self._server.should_exit = True
+        self._thread.join(10.0)
+        self._sock.close()
+
+    def __enter__(self) -> "RunningServer":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+
+def serve_in_thread(store: str | Path, port: int = 0, record_every: float = 0.5) -> RunningServer:
+    """Serve ledger ``store`` on 127.0.0.1:``port`` (0: a free port) from a background thread.
+
+    For notebooks and tests: ``with serve_in_thread("results.sqlite") as s: print(s.url)``.
+    """
+    app = create_app(store, record_every)
+    return RunningServer(app, bind_socket("127.0.0.1", port))
 
 
 def serve(store: str | Path, host: str = "127.0.0.1", port: int = 8000, record_every: float = 0.5,
