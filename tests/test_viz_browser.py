@@ -88,9 +88,10 @@ def test_playing_advances_the_frame_counter_and_pausing_stops_it(page):
     while _frame(page) < 5 and time.monotonic() < deadline:
         time.sleep(0.05)
     assert _frame(page) >= 5  # 20 simulated s per s at 0.5 s per frame: ~40 frames per s
-    assert page.find_element("css selector", "[data-role=counter]").text.startswith(f"frame {_frame(page)} ")
     _click(page, "play")  # pause
     stopped = _frame(page)
+    counter = page.find_element("css selector", "[data-role=counter]").text
+    assert counter.startswith(f"frame {stopped} / ")
     time.sleep(0.6)
     assert _frame(page) == stopped
     assert page.find_element("css selector", ROOT).get_attribute("data-playing") == "0"

@@ -50,8 +50,9 @@
     var times = new Float64Array(decode(data.times));
     var posq = new Uint16Array(decode(data.pos));
     var headq = new Uint8Array(decode(data.heading));
-    var state = new Uint8Array(decode(data.state));
-    var signal = new Uint8Array(decode(data.broadcast));
+    var mode = new Uint8Array(decode(data.mode)); // state + 16 * broadcast signal
+    var state = new Uint8Array(F * n), signal = new Uint8Array(F * n);
+    for (var m = 0; m < F * n; m++) { state[m] = mode[m] & 15; signal[m] = mode[m] >> 4; }
     var carried = new Uint8Array(decode(data.carried));
     var targets = new Float32Array(decode(data.targets));
     var pickFrame = new Uint32Array(decode(data.pick_frame));

@@ -22,16 +22,17 @@ field           bytes       meaning, quantisation
 ``pos``         4 F n       uint16 pairs, ``q = round((x + L/2) / L · 65535)``:
                             steps of L / 65535 (0.76 mm in a 50 m arena)
 ``heading``     F n         uint8, ``q = round(θ / 2π · 256) mod 256``: 1.4° steps
-``state``       F n         uint8 codes of :data:`~swarmforage.result.STATE_NAMES`
-``broadcast``   F n         uint8, 0 silent, 1 repulsion, 2 attraction
+``mode``        F n         uint8, ``state + 16 · broadcast``: the state code of
+                            :data:`~swarmforage.result.STATE_NAMES` (< 16) and the
+                            broadcast signal (0 silent, 1 repulsion, 2 attraction)
 ``carried``     F n         uint8, targets carried (clipped at 255)
 ``targets``     8 T         float32 pairs, m
 ``pick_frame``  4 T         uint32, first frame in which target k is picked (F = never);
                             picks never revert, so this is the whole (F, T) mask
 ==============  ==========  =======================================================
 
-About ``(8 + 7 n) F`` bytes before base64 (× 4/3): a 10-minute, 36-robot recording at
-2 frames/s (F = 1201) embeds 0.41 MB; an hour at 2 frames/s, 2.4 MB.
+About ``(8 + 7 n) F`` bytes before base64 (× 4/3), plus 18 kB of player: a 10-minute,
+36-robot recording at 2 frames/s (F = 1201) gives a 0.42 MB page; an hour, 2.5 MB.
 """
 
 from __future__ import annotations
@@ -90,6 +91,8 @@ def player_data(rec: Recording, speed: float = DEFAULT_SPEED, autoplay: bool = F
     """
     if not isinstance(rec, Recording):
         raise ConfigError("recording", type(rec).__name__, "must be a swarmforage.recording.Recording")
+    if len(STATE_NAMES) > 16:  # pragma: no cover - the mode byte holds 16 state codes
+        raise ConfigError("STATE_NAMES", len(STATE_NAMES), "the player's mode byte holds at most 16 states")
     L = float(rec.arena_side)
     F, n = rec.n_frames, rec.n_robots
     q = np.rint((np.asarray(rec.pos, float) + L / 2.0) / L * 65535.0)
@@ -104,8 +107,7 @@ def player_data(rec: Recording, speed: float = DEFAULT_SPEED, autoplay: bool = F
         "times": _b64(rec.times, "<f8"),
         "pos": _b64(np.clip(q, 0, 65535), "<u2"),
         "heading": _b64(heading, "u1"),
-        "state": _b64(rec.state, "u1"),
-        "broadcast": _b64(rec.broadcast, "u1"),
+        "mode": _b64(np.asarray(rec.state, np.int64) + 16 * np.asarray(rec.broadcast, np.int64), "u1"),
         "carried": _b64(np.clip(rec.carried, 0, 255), "u1"),
         "targets": _b64(rec.targets, "<f4"),
         "pick_frame": _b64(pick_frame, "<u4"),
@@ -125,8 +127,8 @@ def _asset(name: str) -> str:
 
 
 def _script_json(obj) -> str:
-    """JSON safe inside ``<script>``: ``</`` and ``<!--`` cannot end or open anything there."""
-    return json.dumps(obj, separators=(",", ":")).replace("</", "<\\/").replace("<!--", "<\\!--")
+    """JSON safe inside ``<script>``: every ``<`` written ``\\u003c`` (still valid JSON), so no ``</script>`` or ``<!--``."""
+    return json.dumps(obj, separators=(",", ":")).replace("<", "\\u003c")
 
 
 def recording_html(rec: Recording, speed: float = DEFAULT_SPEED, element_id: str | None = None) -> str:
