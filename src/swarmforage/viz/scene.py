@@ -21,6 +21,8 @@ attraction     green         faint ring around a broadcasting robot
 target         dark brown    filled dot (still in the arena)
 picked target  light grey    hollow dot (already picked; kept to show the layout)
 walls, nest    black, grey   square outline at ±L/2, solid disc at (0, 0)
+scale bar      black         bar of :func:`scale_bar_length` m below the arena
+caption        dark grey     world · controller · gains · comm · vision · seed
 =============  ============  ====================================================
 """
 
