@@ -110,6 +110,26 @@ def test_stepping_moves_exactly_one_frame(page):
     assert _frame(page) == 0  # no frame before the first
 
 
+def test_keyboard_space_plays_and_pauses_and_arrows_step(page):
+    from selenium.webdriver.common.keys import Keys
+
+    _js(page, "p.seek(10);")
+    root = page.find_element("css selector", ROOT)
+    page.execute_script("arguments[0].focus();", root)
+    root.send_keys(Keys.ARROW_RIGHT)
+    assert _frame(page) == 11
+    root.send_keys(Keys.ARROW_LEFT)
+    root.send_keys(Keys.ARROW_LEFT)
+    assert _frame(page) == 9
+    root.send_keys(Keys.SPACE)
+    assert _js(page, "return p.playing;") is True
+    root.send_keys(Keys.SPACE)
+    assert _js(page, "return p.playing;") is False
+    _click(page, "play")  # the play button has the focus now: space clicks it once, not twice
+    page.switch_to.active_element.send_keys(Keys.SPACE)
+    assert _js(page, "return p.playing;") is False
+
+
 def test_the_timeline_scrubs_to_the_chosen_frame(page):
     page.execute_script("const t = document.querySelector('.sfp [data-role=timeline]'); t.value = '57';"
                         "t.dispatchEvent(new Event('input'));")
@@ -225,3 +245,33 @@ def test_the_ledger_browser_replays_a_run_into_a_working_player(browser, served,
     browser.save_screenshot(str(out))
     record_property("screenshot", str(out))
     assert console_errors(browser) == []
+
+
+def test_a_one_frame_recording_without_targets_plays_too(browser, tmp_path):
+    from swarmforage.config import SimConfig
+    from swarmforage.recording import Recording
+
+    cfg = SimConfig.from_dict({"world": {"name": "custom", "arena_side": 10.0, "targets": [[1.0, 1.0]]},
+                               "swarm": {"n_robots": 2}})
+    rec = Recording(np.zeros(1), np.array([[[1.0, 0.0], [-1.0, 0.0]]]), np.zeros((1, 2)), np.zeros((1, 2), np.int8),
+                    np.zeros((1, 2), np.int16), np.zeros((1, 2), np.int8), np.zeros((1, 0), bool), np.zeros((0, 2)),
+                    10.0, 0.45, 0.25, cfg, 0)
+    write_player(rec, tmp_path / "one.html")
+    console_errors(browser)
+    browser.get((tmp_path / "one.html").as_uri())
+    _click(browser, "play")
+    _click(browser, "fwd")
+    assert _frame(browser) == 0
+    assert console_errors(browser) == []
+
+
+def test_without_a_browser_the_tests_skip_unless_required(monkeypatch):
+    from . import browser as b
+
+    monkeypatch.setattr(b, "CHROMIUM", ("/nonexistent/chromium",))
+    monkeypatch.delenv("SWARMFORAGE_REQUIRE_BROWSER", raising=False)
+    with pytest.raises(pytest.skip.Exception, match="no Chromium"):
+        b.require_browser()
+    monkeypatch.setenv("SWARMFORAGE_REQUIRE_BROWSER", "1")
+    with pytest.raises(pytest.fail.Exception, match="SWARMFORAGE_REQUIRE_BROWSER=1 but no Chromium"):
+        b.require_browser()

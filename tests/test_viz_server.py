@@ -179,3 +179,22 @@ def test_serve_refuses_a_non_local_host(ledger, capsys):
     assert main(["serve", "--store", str(ledger), "--host", "0.0.0.0", "--port", "0"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--host" in err[0]
+
+
+def test_serve_command_serves_until_interrupted(ledger):
+    import os
+    import signal
+    import subprocess
+
+    proc = subprocess.Popen([sys.executable, "-m", "swarmforage.cli", "serve", "--store", str(ledger), "--port", "0"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    try:
+        line = proc.stdout.readline()
+        url = re.search(r"at (http://127\.0\.0\.1:\d+)/", line).group(1)
+        assert "(read-only)" in line
+        assert httpx.get(url + "/", timeout=30).status_code == 200
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=30)
+    assert proc.returncode in (0, 130)

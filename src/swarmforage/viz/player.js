@@ -304,8 +304,9 @@
     timeline.addEventListener("input", function () { seek(parseInt(timeline.value, 10)); });
     speedSel.addEventListener("change", function () { speed = parseFloat(speedSel.value); });
     root.addEventListener("keydown", function (e) {
-      if (e.target.tagName === "SELECT" || e.target.tagName === "INPUT" && e.target.type === "range") return;
-      if (e.key === " ") { if (playing) pause(); else start(); e.preventDefault(); }
+      var tag = e.target.tagName;
+      if (tag === "INPUT" || tag === "SELECT") return; // the slider, a checkbox, the speed list: their own keys
+      if (e.key === " " && tag !== "BUTTON") { if (playing) pause(); else start(); e.preventDefault(); } // a button clicks itself
       else if (e.key === "ArrowRight") { step(1); e.preventDefault(); }
       else if (e.key === "ArrowLeft") { step(-1); e.preventDefault(); }
     });

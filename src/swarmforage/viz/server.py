@@ -164,8 +164,10 @@ class _Ledger:
         if not _KEY.fullmatch(key):
             raise Refused(400, "a run key is 64 lowercase hex digits")
         with open_store(self.path, readonly=True) as st:
-            for experiment in st.experiments():
-                for r in st.runs(experiment, with_results=True):
+            # find the run's experiment from the light rows, then read the results of that experiment only
+            home = next((e for e in st.experiments() if any(r.run_key == key for r in st.runs(e))), None)
+            if home is not None:
+                for r in st.runs(home, with_results=True):
                     if r.run_key == key:
                         return r
         raise Refused(404, f"run {key} is not in this ledger")
