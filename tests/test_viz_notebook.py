@@ -20,7 +20,10 @@ def _html(cell) -> str:
     return "".join(o.get("data", {}).get("text/html", "") for o in cell.outputs if o.output_type == "execute_result")
 
 
-def test_a_notebook_cell_shows_the_player(tmp_path):
+def test_a_notebook_cell_shows_the_player(tmp_path, monkeypatch):
+    # the kernel's connection file and IPython's profile go to the test's folder, never the user's home
+    monkeypatch.setenv("JUPYTER_RUNTIME_DIR", str(tmp_path / "runtime"))
+    monkeypatch.setenv("IPYTHONDIR", str(tmp_path / "ipython"))
     nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell(c) for c in CELLS])
     nbclient.NotebookClient(nb, timeout=240, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}).execute()
     for cell in nb.cells[:2]:
