@@ -75,13 +75,13 @@ def test_custom_world_uses_its_targets_and_starts():
 
 
 def test_sim_config_and_given_axes():
-    cfg = SimConfig.from_dict({"world": {"name": "Half100m"}, "swarm": {"radius": 0.3}})
+    cfg = SimConfig.from_dict({"world": {"name": "Half100m"}, "swarm": {"radius": 0.2}})
     ax = make_axes(400)
     assert plot_world(cfg, n_robots=4, ax=ax, zoom=False) is ax
     assert ax.child_axes == []
     assert len(_collection(ax, "targets").get_offsets()) == 200
     discs = _collection(ax, "robots")
-    assert np.allclose(discs.get_widths(), 2 * 0.3)  # diameters in m: the config's radius 0.3 m, to scale
+    assert np.allclose(discs.get_widths(), 2 * 0.2)  # diameters in m: the config's radius 0.2 m, to scale
 
 
 def test_png_is_a_valid_image(tmp_path):

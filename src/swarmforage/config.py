@@ -27,6 +27,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import numbers
 import re
 import tomllib
 from dataclasses import dataclass, field, fields
@@ -98,6 +99,8 @@ def _check_int(name: str, value: Any, lo: int | None = None, hi: int | None = No
             value = int(value)
         else:
             raise ConfigError(name, value, "must be an integer")
+    if not -2**63 <= value < 2**63:
+        raise ConfigError(name, value, "must be an integer that fits in 64 bits")
     if lo is not None and value < lo:
         raise ConfigError(name, value, f"must be an integer >= {lo}")
     if hi is not None and value > hi:
@@ -117,8 +120,28 @@ def _check_bool(name: str, value: Any) -> bool:
     return value
 
 
+def _points(name: str, value: Any, width: int) -> tuple[tuple[float, ...], ...]:
+    """A list of points, each a list of ``width`` finite numbers (targets x, y; starts x, y, yaw)."""
+    what = "[x, y]" if width == 2 else "[x, y, yaw]"
+    if isinstance(value, (str, bytes, dict)) or not hasattr(value, "__iter__"):
+        raise ConfigError(name, value, f"must be a list of points {what}")
+    out = []
+    for k, p in enumerate(value):
+        if isinstance(p, (str, bytes, dict)) or not hasattr(p, "__iter__") or len(p := tuple(p)) != width or not all(
+                isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v) for v in p):
+            raise ConfigError(f"{name}[{k}]", p, f"must be a point {what} of finite numbers")
+        out.append(tuple(float(v) for v in p))
+    return tuple(out)
+
+
 def _set(obj, name, value):
     object.__setattr__(obj, name, value)
+
+
+def _check_world_geometry(world, swarm) -> None:
+    from .worlds import check_world  # worlds imports this module's ConfigError
+
+    check_world(world, swarm)
 
 
 # --------------------------------------------------------------------------- notations
@@ -424,6 +447,7 @@ class SimConfig:
         if self.world.starts is not None and len(self.world.starts) != self.swarm.n_robots:
             raise ConfigError("world.starts", f"{len(self.world.starts)} poses",
                               f"must hold one pose per robot (swarm.n_robots = {self.swarm.n_robots})")
+        _check_world_geometry(self.world, self.swarm)  # worlds.check_world (geometry.py): impossible worlds
 
     # -- construction -------------------------------------------------------------
     @classmethod
@@ -450,13 +474,18 @@ class SimConfig:
             raise ConfigError("config", type(data).__name__, "must be a table of sections")
         data = dict(data)
         profile = data.pop("profile", "paper")
+        if not isinstance(profile, str):
+            raise ConfigError("profile", profile, "must be one of " + ", ".join(PROFILES))
         base = profile_defaults(profile)
         unknown = set(data) - set(_SECTIONS)
         if unknown:
             raise ConfigError("config", sorted(unknown)[0], "unknown section; allowed: profile, " + ", ".join(_SECTIONS))
         built = {}
         for name, klass in _SECTIONS.items():
-            values = {**base.get(name, {}), **(data.get(name) or {})}
+            given = data.get(name)
+            if given is not None and not isinstance(given, dict):
+                raise ConfigError(name, given, f"must be a table of {name}.FIELD values, e.g. [{name}] in TOML")
+            values = {**base.get(name, {}), **(given or {})}
             allowed = {f.name for f in fields(klass)}
             for key in values:
                 if key not in allowed:
@@ -464,7 +493,7 @@ class SimConfig:
             if name == "world":
                 for key in ("targets", "starts"):
                     if values.get(key) is not None:
-                        values[key] = tuple(tuple(p) for p in values[key])
+                        values[key] = _points(f"world.{key}", values[key], 2 if key == "targets" else 3)
             try:
                 built[name] = klass(**values)
             except TypeError as exc:  # wrong value types that the checks could not name
@@ -479,6 +508,8 @@ class SimConfig:
             text = p.read_text()
         except OSError as exc:
             raise ConfigError("config file", str(path), f"must be a readable TOML file ({exc.strerror})") from None
+        except UnicodeDecodeError:
+            raise ConfigError("config file", str(path), "must be a UTF-8 text TOML file (this is not text)") from None
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:

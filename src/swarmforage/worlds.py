@@ -11,11 +11,15 @@ the 50 m ones; only the walls move.
 from __future__ import annotations
 
 import csv
+import functools
+import io
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from .geometry import NEST_RADIUS_M, check_starts, check_targets
 
 __all__ = [
     "Distribution",
@@ -28,6 +32,8 @@ __all__ = [
     "load_starts_csv",
     "resolve_targets",
     "resolve_starts",
+    "targets_follow_world",
+    "check_world",
 ]
 
 Box = tuple[float, float, float, float]
@@ -112,37 +118,59 @@ def ring_formation(n: int, first_radius: float = 0.8, ring_gap: float = 0.5, spa
     return poses
 
 
+#: Columns a layout or start file may hold besides its coordinates (a label per row, ignored).
+_LABEL_COLUMNS = ("name", "id", "label")
+
+
 def _read_rows(path: str | Path, field_name: str, columns: tuple[str, ...]) -> np.ndarray:
+    """Rows of ``columns`` from a CSV: a header naming them (plus an optional label column), or
+    no header and exactly ``len(columns)`` numbers per row. Anything else — another file kind
+    such as a routes CSV, binary data, text that is not UTF-8 — is a :class:`ConfigError`."""
     from .config import ConfigError
 
     p = Path(path)
+    what = ",".join(columns)
     try:
-        with p.open(newline="") as fh:
-            rows = list(csv.reader(fh))
+        text = p.read_bytes().decode("utf-8-sig")
     except OSError as exc:
         raise ConfigError(field_name, str(path), f"must be a readable CSV file ({exc.strerror})") from None
+    except UnicodeDecodeError:
+        raise ConfigError(field_name, str(path), f"must be a UTF-8 text CSV of {what} rows (this is not text)") from None
+    if "\x00" in text:
+        raise ConfigError(field_name, str(path), f"must be a text CSV of {what} rows (it holds NUL bytes)")
+    try:
+        rows = list(csv.reader(io.StringIO(text, newline="")))
+    except csv.Error as exc:
+        raise ConfigError(field_name, str(path), f"must be a CSV file ({exc})") from None
     rows = [r for r in rows if any(c.strip() for c in r)]
     if not rows:
-        raise ConfigError(field_name, str(path), f"must hold rows of {','.join(columns)}")
+        raise ConfigError(field_name, str(path), f"must hold rows of {what}")
     header = [c.strip().lower() for c in rows[0]]
     if all(c in header for c in columns):
+        extra = [c for c in header if c not in columns and c not in _LABEL_COLUMNS]
+        if extra or len(set(header)) != len(header):
+            raise ConfigError(field_name, str(path),
+                              f"must have the columns {what} (and optionally one of {', '.join(_LABEL_COLUMNS)}); "
+                              f"it has {','.join(header)} (another kind of file?)")
         idx = [header.index(c) for c in columns]
-        body, first_line = rows[1:], 2
-    else:  # no header: the first len(columns) columns
+        body, first_line, width = rows[1:], 2, len(header)
+    else:  # no header: exactly the coordinates
         idx = list(range(len(columns)))
-        body, first_line = rows, 1
+        body, first_line, width = rows, 1, len(columns)
     out = []
     for line, row in enumerate(body, start=first_line):
         try:
+            if len(row) != width:
+                raise IndexError
             vals = [float(row[i]) for i in idx]
         except (ValueError, IndexError):
             raise ConfigError(f"{field_name} line {line}", ",".join(row),
-                              f"must hold numbers in columns {','.join(columns)}") from None
+                              f"must hold {width} columns with numbers in {what}") from None
         if not all(math.isfinite(v) for v in vals):
             raise ConfigError(f"{field_name} line {line}", ",".join(row), "must hold finite numbers")
         out.append(vals)
     if not out:
-        raise ConfigError(field_name, str(path), f"must hold at least one row of {','.join(columns)}")
+        raise ConfigError(field_name, str(path), f"must hold at least one row of {what}")
     return np.asarray(out, dtype=np.float64)
 
 
@@ -168,3 +196,52 @@ def resolve_starts(world, n_robots: int) -> np.ndarray:
     if world.starts is not None:
         return np.asarray(world.starts, dtype=np.float64).reshape(-1, 3)
     return ring_formation(n_robots)
+
+
+def targets_follow_world(name: str, targets) -> bool:
+    """Whether ``targets ((x, y), ...)`` follow the named world's rule: as many targets as the
+    distribution holds, each inside one of its boxes (SPEC §1). The authors' layouts do."""
+    rules = WORLDS[name].distribution.rules
+    t = np.asarray(targets, dtype=np.float64).reshape(-1, 2)
+    if len(t) != sum(c for c, _ in rules):
+        return False
+    eps = 1e-9
+    inside = np.zeros(len(t), dtype=bool)
+    for _, (x0, x1, y0, y1) in rules:
+        inside |= (t[:, 0] >= x0 - eps) & (t[:, 0] <= x1 + eps) & (t[:, 1] >= y0 - eps) & (t[:, 1] <= y1 + eps)
+    return bool(inside.all())
+
+
+def check_world(world, swarm) -> None:
+    """Refuse an impossible world before it is simulated (called once per :class:`SimConfig`).
+
+    A named world must have its own arena side and, when its targets are given, targets that
+    follow its rule (else it is ``custom``); explicit targets must be outside the nest; the
+    start poses — given, or the ring formation for ``swarm.n_robots`` — must fit the arena,
+    clear the nest and walls, and not overlap for ``swarm.radius`` (see :mod:`.geometry`).
+    """
+    _check_world_cached(world, swarm.n_robots, swarm.radius)
+
+
+@functools.lru_cache(maxsize=512)
+def _check_world_cached(world, n_robots: int, radius: float) -> None:
+    from .config import ConfigError
+
+    spec = WORLDS.get(world.name)
+    if spec is not None:
+        if world.arena_side != spec.arena_side:
+            raise ConfigError("world.arena_side", world.arena_side,
+                              f"must be {spec.arena_side:g} for world.name = {world.name} (the named world's arena); "
+                              "set world.name = custom for another arena")
+        if world.targets is not None and not targets_follow_world(world.name, world.targets):
+            raise ConfigError("world.targets", f"{len(world.targets)} targets",
+                              f"do not follow {world.name}'s rule ({spec.distribution.n_targets} targets in its boxes); "
+                              "set world.name = custom for another layout")
+    if world.targets is not None:
+        check_targets(np.asarray(world.targets, dtype=np.float64), NEST_RADIUS_M)
+    if world.starts is not None:
+        check_starts(np.asarray(world.starts, dtype=np.float64), world.arena_side, radius, NEST_RADIUS_M)
+    else:
+        check_starts(ring_formation(n_robots), world.arena_side, radius, NEST_RADIUS_M,
+                     field=f"ring formation (swarm.n_robots = {n_robots}, swarm.radius = {radius:g}) pose",
+                     remedy="use fewer or smaller robots, a larger arena, or explicit world.starts")

@@ -1,22 +1,32 @@
-"""Options shared by several commands: the world (``--world``, ``--layout``, ``--starts``) and the swarm."""
+"""Options and checks shared by several commands: the world (``--world``, ``--layout``,
+``--starts``), and the rule that no command writes over one of its own inputs."""
 
 from __future__ import annotations
 
 import argparse
+import os
+from pathlib import Path
 
 from ..config import ConfigError, WorldConfig
-from ..worlds import WORLDS, load_layout_csv, load_starts_csv
+from ..worlds import WORLDS, load_layout_csv, load_starts_csv, targets_follow_world
 
 
 def add_world_options(parser: argparse.ArgumentParser, default: str | None = "One50m") -> None:
     """``--world NAME``, ``--layout targets.csv`` (x,y) and ``--starts poses.csv`` (x,y,yaw)."""
     parser.add_argument("--world", default=default, help=f"named world ({', '.join(WORLDS)})")
-    parser.add_argument("--layout", default=None, metavar="CSV", help="replace the world's targets with x,y rows from CSV (keeps its arena)")
+    parser.add_argument("--layout", default=None, metavar="CSV",
+                        help="replace the world's targets with x,y rows from CSV (keeps its arena; the world is "
+                             "named 'custom' unless the targets follow the named world's rule)")
     parser.add_argument("--starts", default=None, metavar="CSV", help="replace the start poses with x,y,yaw rows from CSV")
 
 
 def world_from_args(args: argparse.Namespace, name: str | None = None) -> WorldConfig:
-    """The :class:`WorldConfig` the world options describe (``name`` overrides ``--world``)."""
+    """The :class:`WorldConfig` the world options describe (``name`` overrides ``--world``).
+
+    A ``--layout`` whose targets do not follow the named world's rule (count and boxes of
+    SPEC §1) makes a ``custom`` world in that world's arena: ``world.name`` never claims a
+    layout it does not hold.
+    """
     name = name or args.world
     if name not in WORLDS:
         raise ConfigError("--world", name, "must be one of " + ", ".join(WORLDS))
@@ -26,4 +36,42 @@ def world_from_args(args: argparse.Namespace, name: str | None = None) -> WorldC
         targets = tuple(map(tuple, load_layout_csv(args.layout)))
     if getattr(args, "starts", None):
         starts = tuple(map(tuple, load_starts_csv(args.starts)))
-    return WorldConfig(name=name, arena_side=WORLDS[name].arena_side, targets=targets, starts=starts)
+    arena = WORLDS[name].arena_side
+    if targets is not None and not targets_follow_world(name, targets):
+        name = "custom"
+    return WorldConfig(name=name, arena_side=arena, targets=targets, starts=starts)
+
+
+def _same_file(a: str | os.PathLike, b: str | os.PathLike) -> bool:
+    pa, pb = Path(a), Path(b)
+    try:
+        if pa.exists() and pb.exists():
+            return os.path.samefile(pa, pb)
+    except OSError:
+        pass
+    return pa.resolve() == pb.resolve()
+
+
+def refuse_overwriting_inputs(outputs: dict[str, str | os.PathLike | None],
+                              inputs: dict[str, str | os.PathLike | None]) -> None:
+    """Raise :class:`ConfigError` before anything runs when an output path is one of the inputs.
+
+    ``outputs`` and ``inputs`` map a flag (``"--out"``, ``"--store"``) to its path (``None``:
+    not given). Paths are compared resolved (symbolic links, ``..``) and by inode when both
+    exist, so ``--out ./x/../runs.sqlite`` is caught as well as hard links.
+    """
+    for out_flag, out in outputs.items():
+        if out is None:
+            continue
+        for in_flag, src in inputs.items():
+            if src is not None and _same_file(out, src):
+                raise ConfigError(out_flag, str(out), f"is the input {in_flag} of this command; "
+                                                      "choose another output path (nothing was written)")
+
+
+def require_folder(flag: str, path: str | os.PathLike) -> Path:
+    """``path`` as an output folder: existing folders are fine, a file there is an error."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise ConfigError(flag, str(path), "must be a folder, but a file is there")
+    return p

@@ -78,7 +78,7 @@ def config_from_args(args: argparse.Namespace) -> SimConfig:
             world.pop("targets", None)
             world.pop("starts", None)
             world["arena_side"] = w.arena_side
-        world["name"] = name
+        world["name"] = w.name  # "custom" for a --layout that does not follow the named world
         if w.targets is not None:
             world["targets"] = w.targets
         if w.starts is not None:
@@ -118,6 +118,8 @@ def config_from_args(args: argparse.Namespace) -> SimConfig:
         section, dot, fld = key.partition(".")
         if not eq or not dot:
             raise ConfigError("--set", item, "must look like SECTION.FIELD=VALUE, e.g. comm.alpha=0.1039")
+        if not isinstance(data.get(section, {}), dict):
+            raise ConfigError("--set", item, f"{section} is not a section (set the profile with --profile)")
         sec(section)[fld] = _parse_value(value)
     return SimConfig.from_dict(data)
 
