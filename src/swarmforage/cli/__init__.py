@@ -1,30 +1,52 @@
 """The ``swarmforage`` command: parse, call the API, print.
 
 Each command group lives in its own module under ``swarmforage.cli`` and exposes
-``register(subparsers)``; this module only assembles them and turns configuration errors
-into a one-line message with exit code 2 (no traceback).
+``register(subparsers)``; this module only assembles them and turns failures into one line
+on stderr, never a traceback (docs/reliability.md):
+
+======================================  =====  ==========================================
+what happened                           exit   message
+======================================  =====  ==========================================
+bad input (``ConfigError``, usage)      2      ``swarmforage CMD: error: FIELD = VALUE: …``
+an output could not be written          1      ``swarmforage CMD: error: cannot write …``
+a ledger that is not SQLite / damaged   2      ``swarmforage CMD: error: … is damaged …``
+Ctrl-C                                  130    ``swarmforage CMD: interrupted``
+SIGTERM (treated like Ctrl-C)           143    ``swarmforage CMD: terminated``
+closed output pipe (``| head``)         0      nothing
+======================================  =====  ==========================================
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
+import re
+import signal
+import sqlite3
 import sys
 
 from ..config import ConfigError
 
 #: Modules that contribute commands, in the order ``--help`` lists them.
 COMMAND_MODULES = (
-    "run",  # run, worlds, show-config, bench, demo
-    "experiments",  # experiment, table, plot, export, reproduce
+    "run",  # run, worlds, show-config, bench
+    "experiments",  # experiment, table, plot, export, reproduce, demo
     "modelling",  # vision table|fit, comm fit
     "plan",  # plan
     "viz",  # animate, show-world
 )
 
+#: Exit code after SIGTERM (128 + 15), as shells report a process it ended.
+EXIT_TERMINATED = 128 + signal.SIGTERM
+
 
 class UsageError(Exception):
     """A command-line value is invalid (the message names it); exit code 2."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM arrived: handled exactly like Ctrl-C (finish the stored batch, say what remains)."""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -42,18 +64,89 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+_NEGATIVE_VALUE = re.compile(r"^-[0-9.]")
+
+
+def _join_negative_values(argv: list[str]) -> list[str]:
+    """``--vision -0.1,0.5`` → ``--vision=-0.1,0.5``: argparse takes a value that starts with
+    ``-`` for an option unless it is a plain number; joined, the value reaches the check that
+    names what is wrong with it."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if (a.startswith("--") and "=" not in a and i + 1 < len(argv) and _NEGATIVE_VALUE.match(argv[i + 1])):
+            out.append(f"{a}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(a)
+        i += 1
+    return out
+
+
+_terminated = False
+
+
+def _on_sigterm(signum, frame):  # noqa: ARG001 - signal handler signature
+    global _terminated
+    _terminated = True
+    raise Terminated()
+
+
+def _quiet_broken_pipe() -> int:
+    """The reader closed our stdout (``| head``): not an error. Point stdout at /dev/null so the
+    interpreter's final flush does not complain."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(_join_negative_values(list(sys.argv[1:] if argv is None else argv)))
+    name = getattr(args, "command", "swarmforage")
+    previous = {}
+    if argv is None:  # the real command: own the signals (not when called from Python or tests)
+        previous[signal.SIGTERM] = signal.signal(signal.SIGTERM, _on_sigterm)
+        if hasattr(signal, "SIGXFSZ"):  # file-size limit: a failed write (EFBIG), not a dead process
+            previous[signal.SIGXFSZ] = signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+
+    def fail(message: str, code: int) -> int:
+        try:
+            print(f"swarmforage {name}: error: {message}", file=sys.stderr)
+        except OSError:
+            pass
+        return code
+
+    global _terminated
+    _terminated = False
     try:
-        code = args.handler(args)
+        code = int(args.handler(args) or 0)
+        sys.stdout.flush()
+        return EXIT_TERMINATED if _terminated else code  # a sweep that stopped cleanly on SIGTERM
     except (ConfigError, UsageError) as exc:
-        print(f"swarmforage {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+        return fail(str(exc), 2)
+    except BrokenPipeError:
+        return _quiet_broken_pipe()
+    except Terminated:
+        print(f"swarmforage {name}: terminated", file=sys.stderr)
+        return EXIT_TERMINATED
     except KeyboardInterrupt:
-        print(f"swarmforage {args.command}: interrupted", file=sys.stderr)
+        print(f"swarmforage {name}: interrupted", file=sys.stderr)
         return 130
-    return int(code or 0)
+    except sqlite3.DatabaseError as exc:
+        return fail(f"the ledger is not a readable swarmforage store, or is damaged ({exc})", 2)
+    except UnicodeDecodeError as exc:
+        return fail(f"an input file is not UTF-8 text ({exc.reason} at byte {exc.start})", 2)
+    except OSError as exc:  # a write or read the file system refused (disk full, read-only, EFBIG, …)
+        where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
+        return fail(f"{where}{exc.strerror or exc}", 1)
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 if __name__ == "__main__":  # pragma: no cover

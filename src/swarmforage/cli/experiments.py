@@ -101,7 +101,8 @@ def _finish(report) -> int:
         print(f"swarmforage experiment: run failed: {msg}", file=sys.stderr)
     if report.interrupted:
         print(f"swarmforage experiment: interrupted; {report.reused + report.added} of {report.total} runs are stored, "
-              "rerun the same command to continue", file=sys.stderr)
+              f"{report.total - report.reused - report.added} runs remain; rerun the same command to continue",
+              file=sys.stderr)
         return 130
     if report.failed:
         print(f"swarmforage experiment: {report.failed} runs failed (not stored; a rerun retries them)", file=sys.stderr)
@@ -157,10 +158,13 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
+    from ..atomic import atomic_path
     from ..store import export_runs, open_store
+    from .common import refuse_overwriting_inputs
 
-    with open_store(args.store, readonly=True) as store:
-        n = export_runs(store, args.out, args.format, args.experiment)
+    refuse_overwriting_inputs({"--out": args.out}, {"--store": args.store})
+    with open_store(args.store, readonly=True) as store, atomic_path(args.out) as tmp:  # old --out kept on failure
+        n = export_runs(store, tmp, args.format, args.experiment)
     print(f"wrote {n} runs to {args.out}", file=sys.stderr)
     return 0
 
@@ -188,7 +192,9 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     from ..experiments.tables import select_runs
     from ..store import open_store
 
-    out = Path(args.out)
+    from .common import require_folder
+
+    out = require_folder("--out", args.out)
     out.mkdir(parents=True, exist_ok=True)
     experiment = get("foraging")
     options = GridOptions(reps=DEMO_REPS, worlds=DEMO_WORLDS, algorithms=DEMO_ALGORITHMS)

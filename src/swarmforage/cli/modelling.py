@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -108,9 +109,14 @@ def _parse_grid(text: str) -> tuple[float, ...]:
 
 
 def _save(ax_or_fig, path: str) -> None:
+    """Write the figure atomically: a failed write leaves an older file at ``path`` untouched."""
+    from ..atomic import atomic_path
+
     fig = getattr(ax_or_fig, "figure", ax_or_fig)
+    fmt = Path(path).suffix.lstrip(".").lower() or None
     try:
-        fig.savefig(path, dpi=120, bbox_inches="tight")
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=120, bbox_inches="tight", format=fmt)
     except (OSError, ValueError) as exc:
         raise UsageError(f"--plot {path}: cannot write the figure ({exc})") from None
 
@@ -154,6 +160,8 @@ def _vision_fit(args: argparse.Namespace) -> int:
     saved = None
     if args.save_preset:
         saved = save_user_preset(fit.to_preset(args.save_preset, source=f"swarmforage vision fit {Path(args.file).name}"))
+    for warning in fit.warnings:
+        print(f"swarmforage vision fit: warning: {warning}", file=sys.stderr)
     if args.json:
         data = fit.to_dict()
         if saved is not None:
@@ -195,6 +203,9 @@ def _vision_oned(args: argparse.Namespace) -> int:
 
 def _comm_fit(args: argparse.Namespace) -> int:
     from ..models.comm_fit import STUDY_PARAMETERS, fit_sound_model, load_sound_samples, plot_fit
+    from .common import refuse_overwriting_inputs
+
+    refuse_overwriting_inputs({"--plot": args.plot}, {"FILE": args.file})
 
     distance, intensity = load_sound_samples(args.file)
     fit = fit_sound_model(distance, intensity, ae=args.fix_ae, bin_width=args.bin_width)

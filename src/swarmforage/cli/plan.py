@@ -21,7 +21,7 @@ import time
 
 from ..config import ConfigError, ControllerConfig, RunLimits, SimConfig, SwarmConfig
 from . import UsageError
-from .common import add_world_options, world_from_args
+from .common import add_world_options, refuse_overwriting_inputs, world_from_args
 
 
 def register(subparsers) -> None:
@@ -75,6 +75,8 @@ def _problem(args: argparse.Namespace, n_robots: int):
 def _plan(args: argparse.Namespace) -> int:
     from ..planning import write_routes_csv
 
+    refuse_overwriting_inputs({"--out": args.out}, {"--layout": args.layout, "--starts": args.starts,
+                                                     "--evaluate": args.evaluate})
     problem, out = _evaluate(args) if args.evaluate else _search(args)
     out.update({"world": args.world, "n_robots": problem.n_robots, "k": problem.k, "capacity": problem.capacity,
                 "speed": problem.speed, "service": problem.service})
@@ -102,8 +104,14 @@ def _search(args: argparse.Namespace):
 
 
 def _evaluate(args: argparse.Namespace):
-    """Score a route file by the kinematic rule; ``exactly_k`` says whether it is a feasible
-    plan for exactly ``k`` targets (the study's -200 plans, read to k = 180, are not)."""
+    """Score a route file by the kinematic rule, after checking that it keeps its own rules.
+
+    A plan that breaks them — a trip over ``--capacity``, a route that does not end at the
+    nest, a target visited twice, not exactly ``k`` targets (``--targets``, default
+    ``ceil(0.9 T)``), a target that is not in the layout — is an error naming the first
+    violation: its makespan would mean nothing (it could fall below the lower bound). The
+    study's -200 plans are evaluated with ``--targets 200``. ``exactly_k`` stays in the JSON
+    (always true now) for readers of older output."""
     from ..planning import check_plan, lower_bound_s, makespan_s, read_routes, total_distance_m
     from ..worlds import resolve_targets
 
@@ -117,9 +125,12 @@ def _evaluate(args: argparse.Namespace):
         raise UsageError(f"--evaluate {args.evaluate}: {exc}") from None
     try:
         check_plan(problem, routes)
-        exactly_k = True
-    except ValueError:
-        exactly_k = False
+    except ValueError as exc:
+        visited = sum(1 for route in routes for node in route if int(node) >= 0)
+        hint = (f" (give --targets {visited} to evaluate it as a {visited}-target plan)"
+                if str(exc).startswith("the plan visits") else "")
+        raise UsageError(f"--evaluate {args.evaluate}: breaks the plan's rules: {exc}{hint}") from None
+    exactly_k = True
     return problem, {"file": str(args.evaluate), "makespan_s": makespan,
                      "total_distance_m": total_distance_m(problem, routes), "lower_bound_s": lower_bound_s(problem),
                      "exactly_k": exactly_k, "routes": routes}

@@ -8,7 +8,7 @@ import sys
 
 from ..config import ConfigError, SimConfig, parse_comm, parse_gains
 from ..worlds import WORLDS
-from .common import add_world_options, world_from_args
+from .common import add_world_options, refuse_overwriting_inputs, world_from_args
 
 
 def register(sub) -> None:
@@ -135,6 +135,8 @@ def cmd_run(args) -> int:
     record_every = args.record_every if args.record else None
     if args.record:
         _check_writable(args.record)
+        refuse_overwriting_inputs({"--record": args.record}, {"--config": args.config, "--layout": args.layout,
+                                                              "--starts": args.starts})
     routes = None
     if config.controller.kind == "alns":  # plan first (cached), showing the planner's progress
         from ..planning import routes_for

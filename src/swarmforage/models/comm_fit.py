@@ -149,6 +149,36 @@ def _initial_guess(d: np.ndarray, y: np.ndarray, ae: float | None) -> list[float
     return [a0, alpha0] if ae is not None else [a0, alpha0, ae0]
 
 
+def _check_decays(d: np.ndarray, y: np.ndarray) -> None:
+    """Refuse samples the model cannot describe: a negative intensity, or intensities that do
+    not fall with distance (Spearman rank correlation ``ρ(d, A) >= 0``: rising or constant).
+    ``A = A0·exp(−α·d) + Ae`` with ``A0, α >= 0`` only falls, so such a fit would sit at its
+    bounds and print confidence intervals of zero width."""
+    if (y < 0).any():
+        raise ConfigError("intensity", float(y[y < 0][0]), "must be >= 0 (a sound intensity)")
+
+    def ranks(v: np.ndarray) -> np.ndarray:
+        return np.argsort(np.argsort(v, kind="stable"), kind="stable").astype(float)
+
+    rd, ry = ranks(d), ranks(y)
+    if np.ptp(y) == 0:
+        raise ConfigError("intensity", f"constant {float(y[0]):g}", "must fall with distance to fit A0·exp(-alpha·d) + Ae")
+    rho = float(np.corrcoef(rd, ry)[0, 1])
+    if not rho < 0:
+        raise ConfigError("intensity", f"rank correlation with distance {rho:+.3f}",
+                          "must fall with distance (correlation < 0) to fit A0·exp(-alpha·d) + Ae")
+
+
+def _check_meaningful(popt: np.ndarray, se: np.ndarray, names: tuple[str, ...]) -> None:
+    """Refuse a fit whose estimates sit on a bound (A0 or alpha = 0) or whose standard errors
+    are zero or not finite: its 95 % intervals would mean nothing."""
+    for name, value, s in zip(names, popt, se):
+        if name in ("A0", "alpha") and value <= 1e-12:
+            raise ConfigError(name, float(value), "fitted at its bound 0: the samples do not decay with distance")
+        if not (math.isfinite(s) and s > 0):
+            raise ConfigError(name, float(value), f"has standard error {s:g}: the samples cannot determine it")
+
+
 def _noise_bins(d, rel, bin_width):
     idx = np.floor(d / bin_width).astype(np.int64)
     rows = []
@@ -193,6 +223,7 @@ def fit_sound_model(distance, intensity, ae: float | None = None, bin_width: flo
     n_par = 2 if ae is not None else 3
     if d.size <= n_par:
         raise ConfigError("samples", d.size, f"needs more than {n_par} samples")
+    _check_decays(d, y)
 
     if ae is None:
         model = sound_model
@@ -207,6 +238,7 @@ def fit_sound_model(distance, intensity, ae: float | None = None, bin_width: flo
     except (RuntimeError, ValueError) as exc:  # no convergence, or inputs curve_fit refuses
         raise ConfigError("samples", f"{d.size} rows", f"the model could not be fitted ({exc})") from None
     se = np.sqrt(np.clip(np.diag(pcov), 0.0, np.inf))
+    _check_meaningful(popt, se, names=("A0", "alpha", "Ae")[:n_par])
     tq = float(special.stdtrit(d.size - n_par, 0.975))  # Student t quantile
     names = ("A0", "alpha", "Ae")[:n_par]
     ci = {k: (float(v - tq * s), float(v + tq * s)) for k, v, s in zip(names, popt, se)}

@@ -92,6 +92,10 @@ class DetectionSequences:
     frames: np.ndarray  # (n_objects, n_frames) float
 
 
+#: Fewest transitions out of a state for which :attr:`VisionFit.warnings` stays silent.
+MIN_TRANSITIONS = 25
+
+
 @dataclass(frozen=True, eq=False)
 class VisionFit:
     """Result of :func:`fit_chain`.
@@ -127,6 +131,26 @@ class VisionFit:
     def objects(self) -> int:
         return len(self.names)
 
+    @property
+    def warnings(self) -> tuple[str, ...]:
+        """Why the estimates may not mean much (empty when the data suffice).
+
+        With ``m`` transitions out of a state, the binomial standard error of its ratio is at
+        most ``0.5/√m``; below :data:`MIN_TRANSITIONS` = 25 that bound exceeds 0.1. Fewer than
+        two objects leave the spread over objects (``std``) undefined.
+        """
+        total = self.tallies.sum(axis=0) if len(self.tallies) else np.zeros(6, dtype=np.int64)
+        out = []
+        if self.objects < 2:
+            out.append(f"only {self.objects} usable object(s): the spread over objects (std) is undefined")
+        for state, m, what in (("seen", int(total[2] + total[3]), "P_s2s"), ("unseen", int(total[4] + total[5]), "P_u2s")):
+            if m == 0:
+                out.append(f"no transition out of the {state} state: {what} cannot be estimated")
+            elif m < MIN_TRANSITIONS:
+                out.append(f"only {m} transitions out of the {state} state: {what} has a standard error up to "
+                           f"{0.5 / math.sqrt(m):.2f}")
+        return tuple(out)
+
     def to_preset(self, name: str, source: str = "swarmforage vision fit") -> DetectorPreset:
         """A detector preset from the mean over objects (the study's presets are such means)."""
         if not (math.isfinite(self.mean.p_s2s) and math.isfinite(self.mean.p_u2s)):
@@ -147,6 +171,7 @@ class VisionFit:
             "fps": self.fps,
             "stride": self.stride,
             "tallies": dict(zip(TALLY_NAMES, (int(v) for v in self.tallies.sum(axis=0)))),
+            "warnings": list(self.warnings),
         }
 
 

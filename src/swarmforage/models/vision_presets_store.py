@@ -23,6 +23,7 @@ from pathlib import Path
 
 import tomli_w
 
+from ..atomic import atomic_write
 from ..config import ConfigError
 from .vision import PRESETS, DetectorPreset
 
@@ -69,12 +70,12 @@ def save_user_preset(preset: DetectorPreset, directory: str | Path | None = None
     if preset.name in _BUILTIN_NAMES:
         raise ConfigError("preset.name", preset.name, "is a built-in preset; choose another name")
     folder = presets_dir(directory)
-    folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"{preset.name}.toml"
     text = tomli_w.dumps({f: getattr(preset, f) for f in _FIELDS})
-    tmp = path.with_suffix(".toml.tmp")
-    tmp.write_text(text)
-    tmp.replace(path)  # atomic: a reader never sees half a file
+    try:  # atomic: a reader never sees half a file, a failed write leaves the old preset
+        atomic_write(path, lambda fh: fh.write(text), binary=False)
+    except OSError as exc:
+        raise ConfigError("presets folder", str(folder), f"must be a writable folder ({exc})") from None
     return path
 
 

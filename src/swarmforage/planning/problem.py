@@ -39,6 +39,7 @@ __all__ = [
     "total_distance_m",
     "lower_bound_s",
     "check_plan",
+    "check_routes_array",
 ]
 
 #: Waypoint value for "drive to the nest" (end of a trip).
@@ -206,6 +207,32 @@ def check_plan(problem: Problem, routes: Routes) -> None:
             raise ValueError(f"robot {r}: the route does not end at the nest")
     if len(seen) != problem.k:
         raise ValueError(f"the plan visits {len(seen)} targets, not k = {problem.k}")
+
+
+def check_routes_array(routes, n_robots: int, n_targets: int) -> np.ndarray:
+    """The kernel's ``(n, L)`` waypoint array, checked before it reaches the compiled loop.
+
+    Each entry must be a target index ``0 <= j < n_targets``, :data:`NEST` (``-1``) or
+    :data:`PAD` (``-2``); there must be one row per robot and at least one column. Returns
+    the array as contiguous int64; raises :class:`ConfigError` naming the first bad entry
+    (an index out of range would read outside the target arrays).
+    """
+    try:
+        arr = np.asarray(routes)
+    except (ValueError, TypeError):  # ragged lists
+        raise ConfigError("routes", type(routes).__name__, "must be an (n_robots, L) array of waypoints "
+                                                             "(see swarmforage.planning.routes_array)") from None
+    if arr.ndim != 2 or arr.shape[0] != n_robots or arr.shape[1] < 1:
+        raise ConfigError("routes", f"shape {arr.shape}", f"must be ({n_robots}, L >= 1): one row of waypoints per robot")
+    if arr.dtype.kind not in "iu":
+        if arr.dtype.kind != "f" or not np.isfinite(arr).all() or not np.array_equal(arr, np.round(arr)):
+            raise ConfigError("routes", f"dtype {arr.dtype}", "must hold integer waypoints")
+    bad = np.argwhere((arr < PAD) | (arr >= n_targets))
+    if len(bad):
+        r, c = (int(v) for v in bad[0])
+        raise ConfigError(f"routes[{r}, {c}]", int(arr[r, c]),
+                          f"must be a target index in [0, {n_targets}), {NEST} (nest) or {PAD} (end)")
+    return np.ascontiguousarray(arr, dtype=np.int64)
 
 
 def _check_shape(problem: Problem, routes: Routes) -> None:
