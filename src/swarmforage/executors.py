@@ -15,7 +15,15 @@ ledgers.
 ``dask``
     :class:`distributed.Client` to a running scheduler (``tcp://HOST:PORT``), or a
     :class:`distributed.LocalCluster` of single-threaded worker processes when no address is
-    given.
+    given. Before connecting, the address is probed (:func:`probe_scheduler`): something
+    that is not a Dask scheduler (a silent socket, an HTTP server, random bytes) is an error
+    within :data:`CONNECT_TIMEOUT_S`, never a hang. When the cluster has no worker, the
+    sweep says it is waiting and stops after ``worker_timeout`` seconds
+    (:class:`ExecutorError`; the runs finished so far are stored).
+
+Workers never outlive the coordinator: each one asks the kernel to kill it when its parent
+process dies (``prctl(PR_SET_PDEATHSIG, SIGKILL)`` on Linux) and also watches its parent
+from a thread (elsewhere), so even a ``kill -9`` of the coordinator leaves no worker behind.
 
 :class:`InlineExecutor` runs chunks in the calling process (no parallelism), for debugging
 and small tests; the command line offers ``local`` and ``dask``.
@@ -33,7 +41,19 @@ from typing import Callable, Iterable, Iterator, Sequence
 from .config import ConfigError
 
 __all__ = ["RunItem", "Outcome", "run_chunk", "Executor", "InlineExecutor", "LocalExecutor", "DaskExecutor", "EXECUTORS",
-           "make_executor", "WORKER_ENV"]
+           "make_executor", "WORKER_ENV", "ExecutorError", "probe_scheduler", "parse_scheduler_address",
+           "CONNECT_TIMEOUT_S", "WORKER_TIMEOUT_S"]
+
+#: Seconds to wait for a Dask scheduler's handshake before giving up.
+CONNECT_TIMEOUT_S = 10.0
+#: Default seconds a Dask sweep waits with no worker connected before it stops.
+WORKER_TIMEOUT_S = 300.0
+#: Seconds between checks of the parent process (fallback to the death signal) and of the Dask workers.
+_POLL_S = 1.0
+
+
+class ExecutorError(RuntimeError):
+    """The executor cannot go on (no worker left, a worker process died); the message is one line."""
 
 #: Environment every worker runs with: one thread per process, the cores are the parallelism.
 WORKER_ENV = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
@@ -70,8 +90,45 @@ def run_chunk(run: Callable[[str, int], str], items: Sequence[RunItem]) -> list[
     return out
 
 
-def _prepare_worker(warm: Callable[[], None] | None) -> None:
-    """Worker start-up: single-threaded environment, Ctrl-C left to the coordinator, kernel warmed."""
+def _die_with_parent() -> None:
+    """Make this process exit when its parent dies, even by ``kill -9``.
+
+    Linux: ``prctl(PR_SET_PDEATHSIG, SIGKILL)`` — the kernel kills us when the parent exits.
+    Everywhere: a daemon thread that polls ``os.getppid()`` every second and exits when the
+    parent changed (we were re-parented to init or a subreaper).
+    """
+    import sys
+    import threading
+
+    parent = os.getppid()
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            PR_SET_PDEATHSIG = 1
+            libc.prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+        except (OSError, AttributeError):  # no prctl: the thread below still watches
+            pass
+    if os.getppid() != parent or parent == 1:  # the parent died before the signal was armed
+        os._exit(1)
+
+    def watch() -> None:
+        import time
+
+        while True:
+            time.sleep(_POLL_S)
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="swarmforage-parent-watch", daemon=True).start()
+
+
+def _prepare_worker(warm: Callable[[], None] | None, watch_parent: bool = True) -> None:
+    """Worker start-up: exit with the parent, single-threaded environment, Ctrl-C left to the
+    coordinator, kernel warmed."""
+    if watch_parent:
+        _die_with_parent()
     os.environ.update(WORKER_ENV)
     try:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -178,11 +235,16 @@ class DaskExecutor(Executor):
 
     name = "dask"
 
-    def __init__(self, scheduler: str | None = None, workers: int | None = None):
-        self.scheduler = scheduler
+    def __init__(self, scheduler: str | None = None, workers: int | None = None,
+                 worker_timeout: float = WORKER_TIMEOUT_S, connect_timeout: float = CONNECT_TIMEOUT_S,
+                 notify: Callable[[str], None] | None = None):
+        self.scheduler = parse_scheduler_address(scheduler) if scheduler else None
         self.workers = int(workers or os.cpu_count() or 1)
         if self.workers < 1:
             raise ConfigError("--workers", workers, "must be an integer >= 1")
+        self.worker_timeout = _check_seconds("--worker-timeout", worker_timeout)
+        self.connect_timeout = _check_seconds("connect timeout", connect_timeout)
+        self._notify = notify or _to_stderr
         self._client = None
         self._cluster = None
 
@@ -194,25 +256,51 @@ class DaskExecutor(Executor):
         if self._client is not None:
             return
         if self.scheduler:
+            probe_scheduler(self.scheduler, self.connect_timeout)
             try:
-                self._client = Client(self.scheduler, timeout="20s")
-            except (OSError, TimeoutError) as exc:
+                self._client = Client(self.scheduler, timeout=f"{self.connect_timeout}s")
+            except (OSError, TimeoutError, ValueError, MemoryError) as exc:
                 raise ConfigError("--scheduler", self.scheduler, f"no Dask scheduler answered there ({exc})") from None
         else:
             self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
                                          dashboard_address=None, env=dict(WORKER_ENV), silence_logs=logging.ERROR)
             self._client = Client(self._cluster)
-        self._client.run(_prepare_worker, warm)
+        # workers started here (a local cluster) die with this process; a remote cluster's with their nanny
+        self._client.run(_prepare_worker, warm, self._cluster is not None)
         self.workers = max(1, sum(self._client.nthreads().values()))
 
     def map(self, run, chunks):
-        from distributed import wait
-
         if self._client is None:
             self.start()
         client = self._client
         return _windowed(lambda items: client.submit(run_chunk, run, list(items), pure=False), chunks,
-                         2 * self.workers, lambda fs: wait(list(fs), return_when="FIRST_COMPLETED").done)
+                         2 * self.workers, self._wait_some)
+
+    def _wait_some(self, futures) -> set:
+        """The futures done so far, waiting in short slices; with no worker connected, say so
+        once and raise :class:`ExecutorError` after ``worker_timeout`` seconds without one."""
+        import time
+
+        from distributed import wait
+
+        alone_since = None
+        while True:
+            try:
+                return wait(list(futures), timeout=_POLL_S, return_when="FIRST_COMPLETED").done
+            except TimeoutError:
+                pass
+            if self._client.scheduler_info().get("workers"):
+                if alone_since is not None:
+                    self._notify("swarmforage: a Dask worker connected; continuing")
+                alone_since = None
+                continue
+            now = time.monotonic()
+            if alone_since is None:
+                alone_since = now
+                self._notify(f"swarmforage: waiting for Dask workers at {self.scheduler or 'the local cluster'} "
+                             f"(none connected); stopping after {self.worker_timeout:g} s (--worker-timeout)")
+            elif now - alone_since >= self.worker_timeout:
+                raise ExecutorError(f"no Dask worker connected for {self.worker_timeout:g} s (--worker-timeout)")
 
     def close(self) -> None:
         client, cluster = self._client, self._cluster
@@ -221,6 +309,78 @@ class DaskExecutor(Executor):
             client.close()
         if cluster is not None:
             cluster.close()
+
+
+def _to_stderr(message: str) -> None:
+    import sys
+
+    print(message, file=sys.stderr, flush=True)
+
+
+def _check_seconds(name: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < float("inf"):
+        raise ConfigError(name, value, "must be a number of seconds > 0")
+    return float(value)
+
+
+def parse_scheduler_address(address: str) -> str:
+    """``tcp://HOST:PORT`` (``HOST:PORT`` gets ``tcp://``); anything else is a :class:`ConfigError`."""
+    import re
+
+    text = str(address).strip()
+    if "://" not in text:
+        text = "tcp://" + text
+    m = re.fullmatch(r"tcp://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(\d{1,5})", text)
+    if not m or not 0 < int(m.group(2)) < 65536:
+        raise ConfigError("--scheduler", address, "must be a Dask scheduler address tcp://HOST:PORT, e.g. tcp://10.0.0.5:8786")
+    return text
+
+
+def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT_S) -> None:
+    """Check within ``timeout`` s that ``address`` (``tcp://HOST:PORT``) speaks Dask's protocol.
+
+    A Dask server sends its handshake first: one frame, ``uint64`` total length then that
+    many bytes holding the msgpack map ``{compression, python, pickle-protocol}``. Anything
+    else — no answer in time, a refused connection, an HTTP reply, random bytes — raises
+    :class:`ConfigError` naming the address and what happened.
+    """
+    import socket
+    import struct
+    import time
+
+    host, port = address[len("tcp://"):].rsplit(":", 1)
+    host = host.strip("[]")
+    deadline = time.monotonic() + timeout
+
+    def fail(what: str):
+        return ConfigError("--scheduler", address, f"is not a Dask scheduler ({what})")
+
+    def read(sock, n: int) -> bytes:
+        buf = b""
+        while len(buf) < n:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise fail(f"no Dask handshake within {timeout:g} s")
+            sock.settimeout(left)
+            try:
+                chunk = sock.recv(n - len(buf))
+            except socket.timeout:
+                raise fail(f"no Dask handshake within {timeout:g} s") from None
+            if not chunk:
+                raise fail("it closed the connection without a Dask handshake")
+            buf += chunk
+        return buf
+
+    try:
+        sock = socket.create_connection((host, int(port)), timeout=timeout)
+    except OSError as exc:
+        raise ConfigError("--scheduler", address, f"no Dask scheduler answered there ({exc.strerror or exc})") from None
+    with sock:
+        size = struct.unpack("<Q", read(sock, 8))[0]
+        if not 16 <= size <= 4096:
+            raise fail(f"its first message is not a Dask handshake ({size} bytes announced)")
+        if b"pickle-protocol" not in read(sock, size):
+            raise fail("its first message is not a Dask handshake")
 
 
 def _windowed(submit, chunks: Iterable[Sequence[RunItem]], window: int, wait_some) -> Iterator[list[Outcome]]:
@@ -250,8 +410,10 @@ def _windowed(submit, chunks: Iterable[Sequence[RunItem]], window: int, wait_som
 EXECUTORS = {"local": LocalExecutor, "dask": DaskExecutor}
 
 
-def make_executor(name: str = "local", workers: int | None = None, scheduler: str | None = None) -> Executor:
-    """The executor ``name`` (``local`` or ``dask``); ``scheduler`` only applies to ``dask``."""
+def make_executor(name: str = "local", workers: int | None = None, scheduler: str | None = None,
+                  worker_timeout: float | None = None) -> Executor:
+    """The executor ``name`` (``local`` or ``dask``); ``scheduler`` and ``worker_timeout`` (s)
+    only apply to ``dask``."""
     if name not in EXECUTORS:
         raise ConfigError("--executor", name, "must be one of " + ", ".join(EXECUTORS))
     if workers is not None and (isinstance(workers, bool) or int(workers) != workers or workers < 1):
@@ -259,5 +421,7 @@ def make_executor(name: str = "local", workers: int | None = None, scheduler: st
     if name == "local":
         if scheduler:
             raise ConfigError("--scheduler", scheduler, "only applies to --executor dask")
+        if worker_timeout is not None:
+            raise ConfigError("--worker-timeout", worker_timeout, "only applies to --executor dask")
         return LocalExecutor(workers)
-    return DaskExecutor(scheduler, workers)
+    return DaskExecutor(scheduler, workers, worker_timeout=WORKER_TIMEOUT_S if worker_timeout is None else worker_timeout)

@@ -9,6 +9,7 @@ what happened                           exit   message
 ======================================  =====  ==========================================
 bad input (``ConfigError``, usage)      2      ``swarmforage CMD: error: FIELD = VALUE: …``
 an output could not be written          1      ``swarmforage CMD: error: cannot write …``
+the executor cannot go on (no worker)   1      ``… stopped with N of M runs stored …``
 a ledger that is not SQLite / damaged   2      ``swarmforage CMD: error: … is damaged …``
 Ctrl-C                                  130    ``swarmforage CMD: interrupted``
 SIGTERM (treated like Ctrl-C)           143    ``swarmforage CMD: terminated``
@@ -27,6 +28,7 @@ import sqlite3
 import sys
 
 from ..config import ConfigError
+from ..executors import ExecutorError
 
 #: Modules that contribute commands, in the order ``--help`` lists them.
 COMMAND_MODULES = (
@@ -137,6 +139,8 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"swarmforage {name}: interrupted", file=sys.stderr)
         return 130
+    except ExecutorError as exc:
+        return fail(str(exc), 1)
     except sqlite3.DatabaseError as exc:
         return fail(f"the ledger is not a readable swarmforage store, or is damaged ({exc})", 2)
     except UnicodeDecodeError as exc:

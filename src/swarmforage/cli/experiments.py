@@ -36,6 +36,8 @@ def _executor_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--executor", default="local", choices=("local", "dask"), help="local processes (default) or Dask")
     p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="Dask scheduler address (default: a local cluster)")
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
+    p.add_argument("--worker-timeout", type=float, default=None, metavar="S",
+                   help="dask: stop (keeping the stored runs) after S seconds with no worker connected (default 300)")
 
 
 def _split(text: str | None) -> tuple[str, ...] | None:
@@ -60,8 +62,8 @@ def _selection(args: argparse.Namespace):
 def _executor_factory(args: argparse.Namespace):
     from ..executors import make_executor
 
-    make_executor(args.executor, args.workers, args.scheduler)  # validate now, before any run
-    return lambda: make_executor(args.executor, args.workers, args.scheduler)
+    make_executor(args.executor, args.workers, args.scheduler, args.worker_timeout)  # validate now, before any run
+    return lambda: make_executor(args.executor, args.workers, args.scheduler, args.worker_timeout)
 
 
 # --------------------------------------------------------------------------- progress

@@ -6,8 +6,11 @@
    it stopped and reruns nothing finished (and growing ``--reps`` only adds repetitions).
 3. Send the rest in chunks to the executor; as chunks come back, buffer the outcomes and
    write them in one transaction every ``flush_rows`` runs or ``flush_seconds`` seconds.
-4. On Ctrl-C (or any error) write what has finished, stop the workers and report. A
-   ``kill -9`` loses at most the runs not yet written.
+4. On Ctrl-C or SIGTERM (or any error) write what has finished, stop the workers and
+   report. A ``kill -9`` loses at most the runs not yet written. When the executor cannot
+   go on (no Dask worker for ``--worker-timeout`` s, a worker process died, the scheduler
+   went away) the stored runs are kept and :class:`~swarmforage.executors.ExecutorError`
+   says how many of the total are stored.
 
 Runs whose run function raised are not stored; they are counted, the first messages are
 kept, and the next sweep tries them again.
@@ -21,7 +24,10 @@ import time
 from dataclasses import dataclass, field
 from typing import Callable, Iterator, Sequence
 
-from ..executors import Executor, RunItem
+import asyncio
+import concurrent.futures as cf
+
+from ..executors import Executor, ExecutorError, RunItem
 from ..store import NewRun, Store
 from ..version import code_version
 from .base import Experiment, GridOptions, RunSpec
@@ -149,6 +155,12 @@ def run_sweep(experiment: Experiment, store: Store, executor: Executor, options:
         flush()
         executor.close()
         return report(interrupted=True)
+    except (ExecutorError, cf.BrokenExecutor, cf.CancelledError, asyncio.CancelledError) as exc:
+        flush()
+        what = str(exc) if isinstance(exc, ExecutorError) else (
+            "a worker process died" if isinstance(exc, cf.BrokenExecutor) else "the Dask scheduler went away")
+        raise ExecutorError(f"{what}; stopped with {reused + added} of {total} runs stored, "
+                            f"{total - reused - added - failed} remain (rerun the same command to continue)") from None
     finally:
         if buffer:  # an error other than Ctrl-C: keep what finished before it propagates
             flush()

@@ -50,6 +50,8 @@ def load_user_experiment(path: str | Path) -> Experiment:
     p = Path(path)
     try:
         data = tomllib.loads(p.read_text())
+    except UnicodeDecodeError:
+        raise ConfigError("experiment file", str(path), "must be a UTF-8 text TOML file (this is not text)") from None
     except OSError as exc:
         raise ConfigError("experiment file", str(path), f"must be a readable TOML file ({exc.strerror})") from None
     except tomllib.TOMLDecodeError as exc:
@@ -64,6 +66,9 @@ def user_experiment(data: dict[str, Any], source: str = "<dict>") -> Experiment:
     unknown = set(data) - {"experiment", "base", "axes"}
     if unknown:
         raise ConfigError(f"{source}", sorted(unknown)[0], "unknown table; allowed: experiment, base, axes")
+    for table in ("experiment", "base", "axes"):
+        if table in data and not isinstance(data[table], dict):
+            raise ConfigError(table, data[table], f"must be a table ([{table}] in TOML)")
     meta = data.get("experiment") or {}
     for key in meta:
         if key not in _EXPERIMENT_KEYS:
@@ -74,8 +79,11 @@ def user_experiment(data: dict[str, Any], source: str = "<dict>") -> Experiment:
     if name in names():
         raise ConfigError("experiment.name", name, "is the name of a study experiment; choose another")
     reps = meta.get("reps", DEFAULT_REPS)
-    if isinstance(reps, bool) or not isinstance(reps, int) or reps < 1:
+    if isinstance(reps, bool) or not isinstance(reps, int) or not 1 <= reps < 2**31:
         raise ConfigError("experiment.reps", reps, "must be an integer >= 1")
+    title = meta.get("title")
+    if title is not None and not isinstance(title, str):
+        raise ConfigError("experiment.title", title, "must be a text, e.g. title = \"RW vs RepAtt\"")
     base = SimConfig.from_dict(data.get("base") or {})
     axes = data.get("axes") or {}
     if not isinstance(axes, dict) or not axes:
@@ -101,9 +109,7 @@ def user_experiment(data: dict[str, Any], source: str = "<dict>") -> Experiment:
         for k, v in reference.items():
             if v not in axes[k]:
                 raise ConfigError(f"experiment.normalise.{k}", v, f"must be one of the axis values {axes[k]}")
-    q = meta.get("quick") or {}
-    quick = QuickSettings(reps=int(q.get("reps", min(reps, 2))), max_time=q.get("max_time"),
-                          note=str(q.get("note", "")))
+    quick = _quick_settings(meta.get("quick"), reps)
     keys = tuple(axes)
 
     def grid(r: Resolved) -> list[GridPoint]:
@@ -145,6 +151,31 @@ def user_experiment(data: dict[str, Any], source: str = "<dict>") -> Experiment:
     return Experiment(name=name, title=meta.get("title") or f"user experiment {name}", grid=grid, table=table,
                       plot=plot, worlds=world_axis, algorithms=algorithm_axis, default_reps=reps, quick=quick,
                       description=f"from {source}")
+
+
+_QUICK_KEYS = ("reps", "max_time", "note")
+
+
+def _quick_settings(q: Any, reps: int) -> QuickSettings:
+    """``quick = { reps = 2, max_time = 600.0, note = "…" }``, each checked for its type."""
+    if q is None:
+        q = {}
+    if not isinstance(q, dict):
+        raise ConfigError("experiment.quick", q, "must be a table, e.g. quick = { reps = 2, max_time = 600.0 }")
+    for key in q:
+        if key not in _QUICK_KEYS:
+            raise ConfigError(f"experiment.quick.{key}", q[key], "unknown key; allowed: " + ", ".join(_QUICK_KEYS))
+    quick_reps = q.get("reps", min(reps, 2))
+    if isinstance(quick_reps, bool) or not isinstance(quick_reps, int) or not 1 <= quick_reps < 2**31:
+        raise ConfigError("experiment.quick.reps", quick_reps, "must be an integer >= 1")
+    max_time = q.get("max_time")
+    if max_time is not None and (isinstance(max_time, bool) or not isinstance(max_time, (int, float))
+                                 or not 0 < max_time < float("inf")):
+        raise ConfigError("experiment.quick.max_time", max_time, "must be a number of simulated seconds > 0")
+    note = q.get("note", "")
+    if not isinstance(note, str):
+        raise ConfigError("experiment.quick.note", note, "must be a text")
+    return QuickSettings(reps=quick_reps, max_time=None if max_time is None else float(max_time), note=note)
 
 
 def _point_config(base: SimConfig, labels: dict[str, Any], max_time: float | None) -> SimConfig:
