@@ -338,7 +338,7 @@ class CommConfig:
         _set(self, "A0", _check_number("comm.A0", self.A0, 0.0))
         _set(self, "Ae", _check_number("comm.Ae", self.Ae, 0.0))
         _set(self, "alpha", _check_number("comm.alpha", self.alpha, 0.0))
-        _set(self, "noise_rel_std", _check_number("comm.noise_rel_std", self.noise_rel_std, 0.0))
+        _set(self, "noise_rel_std", _check_number("comm.noise_rel_std", self.noise_rel_std, 0.0, 1e3))
         _check_choice("comm.noise_form", self.noise_form, NOISE_FORMS)
         _set(self, "orig_noise_mean", _check_number("comm.orig_noise_mean", self.orig_noise_mean, 0.0))
         _set(self, "orig_noise_std", _check_number("comm.orig_noise_std", self.orig_noise_std, 0.0))
