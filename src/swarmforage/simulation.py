@@ -64,11 +64,10 @@ def simulate(config: SimConfig, seed: int, *, record_every: float | None = None,
         from .planning import routes_for
 
         routes = routes_for(config)
-    elif routes is not None:  # indices checked here: out of range, the kernel would read outside its arrays
-        from .planning.problem import check_routes_array
-        from .worlds import resolve_targets
+    elif routes is not None:  # out-of-range indices would make the kernel read outside its arrays
+        from .planning.problem import check_routes_for
 
-        routes = check_routes_array(routes, config.swarm.n_robots, len(resolve_targets(config.world)))
+        routes = check_routes_for(config, routes)
     pr = build_params(config, seed, routes)
     st = initial_state(config, pr)
     frames: list[tuple] = []

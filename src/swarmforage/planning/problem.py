@@ -40,6 +40,7 @@ __all__ = [
     "lower_bound_s",
     "check_plan",
     "check_routes_array",
+    "check_routes_for",
 ]
 
 #: Waypoint value for "drive to the nest" (end of a trip).
@@ -233,6 +234,14 @@ def check_routes_array(routes, n_robots: int, n_targets: int) -> np.ndarray:
         raise ConfigError(f"routes[{r}, {c}]", int(arr[r, c]),
                           f"must be a target index in [0, {n_targets}), {NEST} (nest) or {PAD} (end)")
     return np.ascontiguousarray(arr, dtype=np.int64)
+
+
+def check_routes_for(config, routes) -> np.ndarray:
+    """:func:`check_routes_array` for the robots and targets of a
+    :class:`~swarmforage.config.SimConfig` (what ``simulate(..., routes=...)`` calls)."""
+    from ..worlds import resolve_targets
+
+    return check_routes_array(routes, config.swarm.n_robots, len(resolve_targets(config.world)))
 
 
 def _check_shape(problem: Problem, routes: Routes) -> None:
