@@ -81,7 +81,7 @@ def test_unwritable_plan_cache_is_one_line(tmp_path):
     before = snapshot(tmp_path)
     proc = run_cli(["plan", "--robots", "2", "--targets", "3", "--iterations", "5", "--quiet"], tmp_path,
                    env={"SWARMFORAGE_CACHE": str(tmp_path / "cache")})
-    assert_failed_cleanly(proc, 1, must_say="cache", max_lines=1)
+    assert_failed_cleanly(proc, 2, must_say="plan cache ($SWARMFORAGE_CACHE)", max_lines=1)
     assert_unchanged(before, tmp_path)
 
 

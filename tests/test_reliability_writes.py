@@ -192,3 +192,11 @@ def test_run_layout_refuses_a_routes_csv(tmp_path):
     assert proc.returncode == 0, proc.stderr
     proc = run_cli(["run", "--layout", "routes.csv", "--max-time", "5"], tmp_path)
     assert_failed_cleanly(proc, 2, must_say="another kind of file")
+
+
+def test_run_record_onto_its_config_is_refused(tmp_path):
+    (tmp_path / "c.npz").write_text('profile = "paper"\n')
+    before = snapshot(tmp_path)
+    proc = run_cli(["run", "--config", "c.npz", "--record", "c.npz", "--max-time", "5"], tmp_path)
+    assert_failed_cleanly(proc, 2, must_say="is the input --config")
+    assert_unchanged(before, tmp_path)

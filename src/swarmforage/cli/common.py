@@ -75,3 +75,16 @@ def require_folder(flag: str, path: str | os.PathLike) -> Path:
     if p.exists() and not p.is_dir():
         raise ConfigError(flag, str(path), "must be a folder, but a file is there")
     return p
+
+
+def require_writable_folder(what: str, path: str | os.PathLike) -> Path:
+    """Fail before long work, not after it, when the folder ``path`` cannot be created or written."""
+    p = Path(path)
+    probe = p
+    while not probe.exists() and probe.parent != probe:
+        probe = probe.parent
+    if probe.exists() and not probe.is_dir():
+        raise ConfigError(what, str(path), f"must be a folder, but {probe} is a file")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise ConfigError(what, str(path), f"must be a writable folder ({probe} is read-only)")
+    return p

@@ -90,9 +90,12 @@ def _plan(args: argparse.Namespace) -> int:
 
 
 def _search(args: argparse.Namespace):
-    from ..planning import PlanCache, plan
+    from ..planning import PlanCache, cache_dir, plan
+    from .common import require_writable_folder
 
     problem = _problem(args, 36 if args.robots is None else args.robots)
+    if not args.no_cache:  # before planning: a plan that cannot be cached is not lost after minutes of search
+        require_writable_folder("plan cache ($SWARMFORAGE_CACHE)", cache_dir())
     progress = None if args.quiet else PlanProgress()
     if args.no_cache:
         result = plan(problem, iterations=args.iterations, seed=args.seed, progress=progress)
