@@ -135,36 +135,64 @@ def _stored(path: Path) -> int:
         return 0
 
 
-def test_losing_the_last_worker_waits_then_stops_with_the_stored_runs(tmp_path):
+def _cluster_and_sweep(tmp_path, procs: list):
+    """A real scheduler, one worker (no nanny) and a sweep on them, all on 127.0.0.1; returns
+    ``(scheduler, worker, sweep)`` once the sweep has stored runs."""
     port = _free_port()
     scheduler = _spawn(["scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
                        tmp_path / "scheduler.log")
-    procs = [scheduler]
+    procs.append(scheduler)
+    _wait_for(lambda: "Scheduler at" in (tmp_path / "scheduler.log").read_text(), 20, "the scheduler did not start")
+    worker = _spawn(["worker", f"tcp://127.0.0.1:{port}", "--nthreads", "1", "--no-nanny", "--host", "127.0.0.1",
+                     "--no-dashboard"], tmp_path / "worker.log")
+    procs.append(worker)
+    _wait_for(lambda: "Registered to" in (tmp_path / "worker.log").read_text(), 20, "the worker did not register")
+    (tmp_path / "long.toml").write_text(LONG_EXPERIMENT)
+    sweep = subprocess.Popen([*COMMAND, "experiment", "long.toml", "--store", "runs.sqlite", "--executor", "dask",
+                              "--scheduler", f"tcp://127.0.0.1:{port}", "--worker-timeout", "3"], cwd=tmp_path,
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             env={**os.environ, "SWARMFORAGE_HOME": str(tmp_path / ".home")})
+    procs.append(sweep)
+    _wait_for(lambda: _stored(tmp_path / "runs.sqlite") > 0 or sweep.poll() is not None, 40, "no run was stored")
+    return scheduler, worker, sweep
+
+
+def _kill_all(procs) -> None:
+    for p in reversed(procs):
+        if p.poll() is None:
+            p.kill()
+            p.wait(timeout=10)
+
+
+def _clean_stop(tmp_path, sweep, says: str) -> None:
+    _, err = sweep.communicate(timeout=30)
+    assert sweep.returncode == 1, err
+    assert "Traceback" not in err, err
+    last = err.strip().splitlines()[-1]
+    stored = _stored(tmp_path / "runs.sqlite")
+    assert says in last and f"stopped with {stored} of 20000 runs stored" in last, last
+    assert 0 < stored < 20000
+    return err
+
+
+def test_losing_the_last_worker_waits_then_stops_with_the_stored_runs(tmp_path):
+    procs: list = []
     try:
-        _wait_for(lambda: "Scheduler at" in (tmp_path / "scheduler.log").read_text(), 20, "the scheduler did not start")
-        worker = _spawn(["worker", f"tcp://127.0.0.1:{port}", "--nthreads", "1", "--no-nanny", "--host", "127.0.0.1",
-                         "--no-dashboard"], tmp_path / "worker.log")
-        procs.append(worker)
-        _wait_for(lambda: "Registered to" in (tmp_path / "worker.log").read_text(), 20, "the worker did not register")
-        (tmp_path / "long.toml").write_text(LONG_EXPERIMENT)
-        sweep = subprocess.Popen([*COMMAND, "experiment", "long.toml", "--store", "runs.sqlite", "--executor", "dask",
-                                  "--scheduler", f"tcp://127.0.0.1:{port}", "--worker-timeout", "3"], cwd=tmp_path,
-                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                 env={**os.environ, "SWARMFORAGE_HOME": str(tmp_path / ".home")})
-        procs.append(sweep)
-        _wait_for(lambda: _stored(tmp_path / "runs.sqlite") > 0 or sweep.poll() is not None, 40, "no run was stored")
+        _, worker, sweep = _cluster_and_sweep(tmp_path, procs)
         worker.send_signal(signal.SIGKILL)
         worker.wait(timeout=10)
-        _, err = sweep.communicate(timeout=30)  # 3 s without a worker, then a clean stop
-        assert sweep.returncode == 1, err
-        assert "Traceback" not in err
+        err = _clean_stop(tmp_path, sweep, "no Dask worker connected for 3 s")  # 3 s without a worker
         assert "waiting for Dask workers" in err, err
-        last = err.strip().splitlines()[-1]
-        stored = _stored(tmp_path / "runs.sqlite")
-        assert "no Dask worker connected for 3 s" in last and f"stopped with {stored} of 20000 runs stored" in last, last
-        assert 0 < stored < 20000
     finally:
-        for p in reversed(procs):
-            if p.poll() is None:
-                p.kill()
-                p.wait(timeout=10)
+        _kill_all(procs)
+
+
+def test_losing_the_scheduler_stops_with_the_stored_runs(tmp_path):
+    procs: list = []
+    try:
+        scheduler, _, sweep = _cluster_and_sweep(tmp_path, procs)
+        scheduler.send_signal(signal.SIGKILL)
+        scheduler.wait(timeout=10)
+        _clean_stop(tmp_path, sweep, "lost the Dask scheduler")
+    finally:
+        _kill_all(procs)

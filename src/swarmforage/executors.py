@@ -255,6 +255,8 @@ class DaskExecutor(Executor):
 
         if self._client is not None:
             return
+        # distributed logs lost connections with tracebacks; the sweep reports them in one line instead
+        self._log_levels = _quiet_loggers("distributed")
         if self.scheduler:
             probe_scheduler(self.scheduler, self.connect_timeout)
             try:
@@ -273,8 +275,20 @@ class DaskExecutor(Executor):
         if self._client is None:
             self.start()
         client = self._client
-        return _windowed(lambda items: client.submit(run_chunk, run, list(items), pure=False), chunks,
-                         2 * self.workers, self._wait_some)
+        return self._scheduler_guard(_windowed(lambda items: client.submit(run_chunk, run, list(items), pure=False),
+                                               chunks, 2 * self.workers, self._wait_some))
+
+    def _scheduler_guard(self, outcomes):
+        """Outcome lists from ``outcomes``; a lost scheduler connection becomes one :class:`ExecutorError`."""
+        import asyncio
+
+        from distributed.comm.core import CommClosedError
+
+        try:
+            yield from outcomes
+        except (CommClosedError, cf.CancelledError, asyncio.CancelledError) as exc:
+            where = self.scheduler or "the local cluster"
+            raise ExecutorError(f"lost the Dask scheduler at {where} ({type(exc).__name__})") from None
 
     def _wait_some(self, futures) -> set:
         """The futures done so far, waiting in short slices; with no worker connected, say so
@@ -303,12 +317,35 @@ class DaskExecutor(Executor):
                 raise ExecutorError(f"no Dask worker connected for {self.worker_timeout:g} s (--worker-timeout)")
 
     def close(self) -> None:
+        import logging
+
         client, cluster = self._client, self._cluster
         self._client = self._cluster = None
-        if client is not None:
-            client.close()
-        if cluster is not None:
-            cluster.close()
+        try:
+            if client is not None:
+                client.close(timeout=self.connect_timeout)
+            if cluster is not None:
+                cluster.close()
+        except (OSError, TimeoutError) as exc:  # the scheduler is gone already: nothing left to close
+            del exc
+        finally:
+            for name, level in getattr(self, "_log_levels", {}).items():
+                logging.getLogger(name).setLevel(level)
+            self._log_levels = {}
+
+
+def _quiet_loggers(prefix: str) -> dict[str, int]:
+    """Raise every logger under ``prefix`` (Dask configures several with their own levels) to
+    CRITICAL; returns the previous levels for :meth:`DaskExecutor.close` to restore."""
+    import logging
+
+    import distributed  # noqa: F401 - its import configures the loggers we quiet
+
+    names = [prefix] + [n for n in logging.root.manager.loggerDict if n.startswith(prefix + ".")]
+    previous = {n: logging.getLogger(n).level for n in names}
+    for n in names:
+        logging.getLogger(n).setLevel(logging.CRITICAL)
+    return previous
 
 
 def _to_stderr(message: str) -> None:
