@@ -9,13 +9,9 @@ import pytest
 from swarmforage import SimConfig
 from swarmforage.config import ConfigError
 from swarmforage.geometry import NEST_RADIUS_M, first_overlap
-from swarmforage.worlds import WORLDS, generate_targets, ring_formation, targets_follow_world
+from swarmforage.worlds import WORLDS, generate_targets, targets_follow_world
 
 from .reliability_cli import assert_failed_cleanly, assert_unchanged, run_cli, snapshot
-
-
-def _ring(n):
-    return [list(p) for p in ring_formation(n)]
 
 
 def test_nest_radius_mirrors_the_engine():
