@@ -8,7 +8,7 @@ import sys
 
 from ..config import ConfigError, SimConfig, parse_comm, parse_gains
 from ..worlds import WORLDS
-from .common import add_world_options, world_from_args
+from .common import add_world_options, refuse_overwriting_inputs, world_from_args
 
 
 def register(sub) -> None:
@@ -79,7 +79,7 @@ def config_from_args(args: argparse.Namespace) -> SimConfig:
             world.pop("targets", None)
             world.pop("starts", None)
             world["arena_side"] = w.arena_side
-        world["name"] = name
+        world["name"] = w.name  # "custom" for a --layout that does not follow the named world
         if w.targets is not None:
             world["targets"] = w.targets
         if w.starts is not None:
@@ -119,6 +119,8 @@ def config_from_args(args: argparse.Namespace) -> SimConfig:
         section, dot, fld = key.partition(".")
         if not eq or not dot:
             raise ConfigError("--set", item, "must look like SECTION.FIELD=VALUE, e.g. comm.alpha=0.1039")
+        if not isinstance(data.get(section, {}), dict):
+            raise ConfigError("--set", item, f"{section} is not a section (set the profile with --profile)")
         sec(section)[fld] = _parse_value(value)
     return SimConfig.from_dict(data)
 
@@ -134,6 +136,9 @@ def cmd_run(args) -> int:
     record_every = args.record_every if args.record or args.view else None
     if args.record:
         _check_writable(args.record)
+    if args.record or args.view:
+        refuse_overwriting_inputs({"--record": args.record, "--view": args.view},
+                                  {"--config": args.config, "--layout": args.layout, "--starts": args.starts})
     if args.view:
         from ..viz.player import check_html_out
 

@@ -42,7 +42,7 @@ from typing import IO
 
 import numpy as np
 
-from ..atomic import atomic_target
+from ..atomic import atomic_path
 from ..config import ConfigError
 from ..recording import Recording, check_writable, load
 from .scene import Scene, make_axes
@@ -354,7 +354,7 @@ def animate(recording_or_path: Recording | str | os.PathLike, out: str | os.Path
     bar = _Progress(len(indices), (progress_stream or sys.stderr) if progress else None, f"animate {path.name}")
     writer = None
     try:
-        with atomic_target(path, fmt) as partial:
+        with atomic_path(path) as partial:
             writer = _GifWriter(partial, fps) if fmt == ".gif" else _Mp4Writer(partial, fps, width, height)
             for k, (_, rgba, repeated) in enumerate(frames):
                 if repeated:
