@@ -1,7 +1,8 @@
 """A slow, obvious reference of one simulation step, in plain Python (and NumPy's exp).
 
 It follows SPEC §3–5 line by line on a dict of NumPy arrays copied from the kernel's
-``State`` and a plain dict of the kernel's ``Params``; random draws are recomputed here
+records (engine and controller state) and a plain dict of parameters derived here from the
+configuration (:func:`reference_params`, not from the engine's builder); random draws are recomputed here
 from the counter-based scheme with Python integers (``RefRng``), independently of the
 kernel's numba implementation. ``tests/test_engine_reference.py`` steps both from the same
 random states and compares every array.
@@ -18,6 +19,35 @@ GOLDEN = 0x9E3779B97F4A7C15
 GOLDEN2 = 0xD1B54A32D192ED03
 
 SEARCH, ACQUIRE, HOME, AVOID, PICK, PARKED = range(6)
+KINDS = {"rw": 0, "repatt": 1, "alns": 2}
+
+
+def reference_params(cfg, seed: int, routes=None) -> dict:
+    """Every number the reference step needs, from the config and SPEC's constants."""
+    from swarmforage.worlds import resolve_targets
+
+    w, sw, c, cm, v, run = cfg.world, cfg.swarm, cfg.controller, cfg.comm, cfg.vision, cfg.run
+    targets = np.asarray(resolve_targets(w), dtype=float)
+    T = len(targets)
+    return {
+        "n": sw.n_robots, "T": T, "seed": seed, "kind": KINDS[c.kind], "targets": targets, "dt": run.dt,
+        "use_vision": c.kind != "alns", "use_sound": c.kind == "repatt",
+        "vis_every": int(round(1 / (v.rate_hz * run.dt))), "range2": v.range_m ** 2, "fov_bug": v.fov_wrap_bug,
+        "fov_full": v.fov_deg >= 360.0, "fov_half": math.radians(v.fov_deg) / 2, "p_s2s": v.p_s2s, "p_u2s": v.p_u2s,
+        "A0": cm.A0, "Ae": cm.Ae, "alpha": cm.alpha, "noise_original": cm.noise_form == "original",
+        "noise_x": cm.noise, "orig_mu": cm.orig_noise_mean, "orig_sd": cm.orig_noise_std,
+        "noise_var_coef": (cm.noise_rel_std * cm.noise) ** 2, "queue": cm.queue, "capacity": sw.capacity,
+        "bcast_rule": 0 if c.broadcast_rule == "paper" else 1, "a_m": c.a_m, "a_d": c.a_d, "r_m": c.r_m,
+        "r_d": c.r_d, "p_b": c.base_tumble, "tumble_mu": math.radians(c.tumble_mean_deg),
+        "tumble_sigma": math.radians(c.tumble_std_deg), "home_none_left": c.home_when_none_left,
+        "home_radius": 1.0, "pick_radius": 0.25, "pick_half_angle": math.radians(30.0), "nest_radius": 0.45,
+        "turn_step": sw.turn_rate * run.dt, "turn_threshold": sw.turn_threshold,
+        "pause_steps": int(round(sw.pause_before_turn / run.dt)), "pick_steps": int(round(c.pick_time / run.dt)),
+        "radius": sw.radius, "half": w.arena_side / 2, "step_len": sw.speed * run.dt,
+        "escape_every_bump": c.escape_run == "every_bump", "abandon_p": c.abandon_prob,
+        "escape_min": c.escape_min, "escape_max": c.escape_max,
+        "routes": np.full((sw.n_robots, 1), -2) if routes is None else np.asarray(routes),
+    }
 VISION, TUMBLE, NOISE, AVOID_P, NOISE_TERM = 1, 2, 3, 4, 5
 
 
@@ -69,7 +99,7 @@ def reference_step(s: dict, p: dict) -> None:
     # 0. vision
     if p["use_vision"] and k % p["vis_every"] == 0:
         for i in range(n):
-            if s["ghost"][i] != 0.0:
+            if s["mode"][i] == PARKED:
                 continue
             x, y, h = s["xy"][0, i], s["xy"][1, i], s["heading"][i]
             new = []
@@ -264,7 +294,6 @@ def next_waypoint(s, p, i):
         w = routes[i, s["route_pos"][i]] if s["route_pos"][i] < routes.shape[1] else -2
         if w == -2:
             s["mode"][i] = PARKED
-            s["ghost"][i] = 1e30
             return None
         if w == -1:
             if s["xy"][0, i] ** 2 + s["xy"][1, i] ** 2 <= p["home_radius"] ** 2:
@@ -311,7 +340,7 @@ def obstacle(s, p, i, nx, ny):
         cands.append((clear - math.hypot(nx, ny), math.atan2(-y, -x)))
     best_j, best_d = None, None
     for j in range(p["n"]):
-        if j == i or s["ghost"][j] != 0.0:
+        if j == i or s["mode"][j] == PARKED:
             continue
         d = math.hypot(s["xy"][0, j] - nx, s["xy"][1, j] - ny)
         if best_d is None or d < best_d:

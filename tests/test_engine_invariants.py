@@ -8,15 +8,16 @@ import numpy as np
 import pytest
 
 from swarmforage import SimConfig
-from swarmforage.engine import kernel
-from swarmforage.engine.state import build_params, initial_state
+from swarmforage.modes import PARKED
 from swarmforage.worlds import WORLDS
+
+from .engine_helpers import prepared, run_until
 
 OVERLAP_TOL = 1e-9  # m
 
 
 def check_invariants(st, pr, prev_picked, prev_times, t_now):
-    live = st.ghost == 0.0
+    live = st.mode != PARKED
     x, y = st.xy[0, live], st.xy[1, live]
     r = pr.radius
     # inside the arena and outside the nest
@@ -54,12 +55,11 @@ def test_random_rollout_invariants(world, profile):
     cfg = SimConfig.from_profile(profile, world={"name": world},
                                  comm={"noise": float(g.choice([0.0, 1.0])), "queue": int(g.choice([1, 40]))},
                                  vision={"p_s2s": float(g.uniform(0.5, 1)), "p_u2s": float(g.uniform(0.2, 1))})
-    pr = build_params(cfg, seed)
-    st = initial_state(cfg, pr)
+    run, st, pr = prepared(cfg, seed)
     prev_picked = np.zeros(pr.T, dtype=bool)
     prev_times = st.pick_time.copy()
     for chunk in range(30):  # 30 x 5 s of simulated time
-        kernel.run_until(st, pr, st.counters[0] + 200)
+        run_until(run, st.counters[0] + 200)
         check_invariants(st, pr, prev_picked, prev_times, st.counters[0] * pr.dt)
         prev_picked = st.picked.astype(bool).copy()
         prev_times = st.pick_time.copy()
@@ -68,10 +68,9 @@ def test_random_rollout_invariants(world, profile):
 def test_crowded_swarm_invariants():
     """100 robots start packed around the nest: the hardest case for the collision rule."""
     cfg = SimConfig.from_profile("paper", swarm={"n_robots": 100}, controller={"kind": "rw"})
-    pr = build_params(cfg, 11)
-    st = initial_state(cfg, pr)
+    run, st, pr = prepared(cfg, 11)
     prev = np.zeros(pr.T, dtype=bool)
     for chunk in range(20):
-        kernel.run_until(st, pr, st.counters[0] + 100)
+        run_until(run, st.counters[0] + 100)
         check_invariants(st, pr, prev, st.pick_time.copy(), st.counters[0] * pr.dt)
         prev = st.picked.astype(bool).copy()

@@ -13,7 +13,8 @@ import numpy as np
 
 from swarmforage import SimConfig
 from swarmforage.engine.motion import refresh_neighbours
-from swarmforage.engine.state import build_params, initial_state
+
+from .engine_helpers import prepared
 
 
 def brute_lists(xy, reach2):
@@ -31,8 +32,7 @@ def lists(st):
 
 def test_lists_equal_a_scan_of_all_pairs_and_are_rebuilt_only_after_a_long_move():
     cfg = SimConfig().replace(swarm={"n_robots": 60})
-    pr = build_params(cfg, 1)
-    st = initial_state(cfg, pr)
+    _, st, pr = prepared(cfg, 1)
     g = np.random.default_rng(4)
     st.xy[:] = g.uniform(-4.0, 4.0, st.xy.shape)  # crowded: many robots within reach of each other
     refresh_neighbours(st.xy, st.nbr, st.nbr_cnt, st.nbr_at, pr.nbr_reach2, pr.nbr_move2)
@@ -54,9 +54,9 @@ def test_lists_equal_a_scan_of_all_pairs_and_are_rebuilt_only_after_a_long_move(
 
 def test_skin_leaves_room_for_one_step_of_every_robot():
     """``skin/2 − v·dt > 0`` for any speed and time step, so the guarantee holds."""
-    for speed, dt in [(0.605, 0.025), (2.0, 0.2), (10.0, 0.5)]:
-        cfg = SimConfig().replace(swarm={"speed": speed}, run={"dt": dt})
-        pr = build_params(cfg, 0)
+    for speed, dt, rate in [(0.605, 0.025, 40.0), (2.0, 0.2, 5.0), (10.0, 0.5, 2.0)]:
+        cfg = SimConfig().replace(swarm={"speed": speed}, run={"dt": dt}, vision={"rate_hz": rate})
+        _, _, pr = prepared(cfg, 0)
         reach = np.sqrt(pr.nbr_reach2) - 2 * pr.radius  # the skin
         assert np.sqrt(pr.nbr_move2) == np.float64(reach / 2 - pr.step_len)
         assert np.sqrt(pr.nbr_move2) >= pr.step_len

@@ -8,12 +8,11 @@ import numpy as np
 import pytest
 
 from swarmforage import SimConfig
-from swarmforage.engine import kernel
-from swarmforage.engine.state import build_params, initial_state
+from swarmforage.core import rng as krng
 from swarmforage.worlds import WORLDS
 
-from .reference import RefRng, mix, reference_step
-from swarmforage.engine import rng as krng
+from .engine_helpers import Flat, prepared, step
+from .reference import RefRng, mix, reference_params, reference_step
 
 FLOAT_FIELDS_TOL = 1e-9  # kernel factors vs np.exp: < 1.2e-13 relative (exp_neg, carried rows); sums of ~36 terms <= 350
 
@@ -21,8 +20,7 @@ FLOAT_FIELDS_TOL = 1e-9  # kernel factors vs np.exp: < 1.2e-13 relative (exp_neg
 def random_state(cfg: SimConfig, seed: int, routes=None):
     """A valid but random state: poses without overlap, modes, timers, seen sets and filters drawn at random."""
     g = np.random.default_rng(seed)
-    pr = build_params(cfg, seed, routes)
-    st = initial_state(cfg, pr)
+    run, st, pr = prepared(cfg, seed, routes)
     n, T = pr.n, pr.T
     half = pr.half - pr.radius
     # positions: cluster some robots near targets so vision, picks and collisions all occur
@@ -72,20 +70,21 @@ def random_state(cfg: SimConfig, seed: int, routes=None):
     st.curr[:] = g.uniform(0, 5000, st.curr.shape)
     st.prev[:] = g.uniform(0, 5000, st.prev.shape)
     st.dI[:] = g.normal(0, 10, st.dI.shape)
-    return st, pr
+    return run, st, pr
 
 
-def as_dicts(st, pr):
+def as_dicts(run, st, cfg, seed, routes=None):
+    """The reference's own state (copies of the kernel's arrays) and its parameters, derived from the config."""
     s = {k: np.array(v, copy=True) for k, v in st._asdict().items()}
-    p = pr._asdict()
-    return s, p
+    return s, reference_params(cfg, seed, routes)
 
 
 def compare(st, s, step_no, what):
     for name, ref in s.items():
         got = getattr(st, name)
         if name in ("V", "W", "scratch", "seen_list", "cos_h", "sin_h", "trig_h", "cand", "cand_cnt", "cand_at",
-                    "nbr", "nbr_cnt", "nbr_at", "pair_d", "pair_e", "pair_at"):
+                    "nbr", "nbr_cnt", "nbr_at", "pair_d", "pair_e", "pair_at", "override", "override_heading",
+                    "unused"):
             continue  # work space of the kernel; the seen set itself is compared below as a set
         if name in ("S", "blk_sum", "blk_var", "prev", "curr", "dI", "p_t"):
             np.testing.assert_allclose(got, ref, rtol=1e-9, atol=FLOAT_FIELDS_TOL,
@@ -112,10 +111,11 @@ CASES = [
 def test_kernel_matches_reference(what, profile, overrides, world):
     cfg = SimConfig.from_profile(profile, world={"name": world}, swarm={"n_robots": 24}, **overrides)
     for trial in range(3):
-        st, pr = random_state(cfg, seed=1000 * trial + len(what))
-        s, p = as_dicts(st, pr)
+        seed = 1000 * trial + len(what)
+        run, st, pr = random_state(cfg, seed=seed)
+        s, p = as_dicts(run, st, cfg, seed)
         for k in range(40):  # many steps from each random state: the paths diverge if anything differs
-            kernel.step(st, pr)
+            step(run)
             reference_step(s, p)
             compare(st, s, k, f"{what} on {world}, trial {trial}")
 
@@ -128,15 +128,15 @@ def test_route_following_matches_reference():
     for i in range(6):
         routes[i, :5] = targets[5 * i:5 * i + 5]
         routes[i, 5] = -1
-    st, pr = random_state(cfg, 5, routes)
+    run, st, pr = random_state(cfg, 5, routes)
     st.route_pos[:] = g.integers(0, 6, 6)
     st.mode[:] = 0
     st.carried[:] = 0
     st.seen_cnt[:] = 0
     st.seen[:] = 0
-    s, p = as_dicts(st, pr)
+    s, p = as_dicts(run, st, cfg, 5, routes)
     for k in range(200):
-        kernel.step(st, pr)
+        step(run)
         reference_step(s, p)
         compare(st, s, k, "alns")
 
@@ -155,5 +155,5 @@ def test_counter_rng_matches_python_integers():
 
 def test_every_world_builds():
     for name in WORLDS:
-        pr = build_params(SimConfig.from_profile("paper", world={"name": name}), 0)
+        _, _, pr = prepared(SimConfig.from_profile("paper", world={"name": name}), 0)
         assert pr.T == 200 and pr.half == WORLDS[name].arena_side / 2

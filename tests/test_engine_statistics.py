@@ -6,6 +6,7 @@ for a correct implementation); each standard error is derived where it is used.
 
 from __future__ import annotations
 
+import copy
 import math
 
 import numpy as np
@@ -13,11 +14,12 @@ import pytest
 from scipy import stats
 
 from swarmforage import SimConfig, simulate
-from swarmforage.engine import kernel, rng
+from swarmforage.engine import rng
 from swarmforage.engine.perception import update_vision
-from swarmforage.engine.state import build_params, initial_state
 from swarmforage.models.comm import filter_sample, sound_sums
 from swarmforage.models.vision import stationary_p_s
+
+from .engine_helpers import Flat, prepared, step
 
 Z = 4.0
 
@@ -43,12 +45,11 @@ def test_vision_chain_long_run_rate(p_s2s, p_u2s):
     targets = np.column_stack([10 + rad * np.cos(ang), 10 + rad * np.sin(ang)])
     cfg = SimConfig.from_dict({"world": custom_world(targets, [(10.0, 10.0, 0.0)]), "swarm": {"n_robots": 1},
                                "vision": {"p_s2s": p_s2s, "p_u2s": p_u2s}})
-    pr = build_params(cfg, 77)
-    st = initial_state(cfg, pr)
+    _, st, pr = prepared(cfg, 77)
     burn, N = 200, 20_000
     seen = 0
     for k in range(burn + N):
-        update_vision(np.uint64(rng.step_key(pr.seed, k)), st.xy, st.heading, st.ghost, pr.targets, st.picked, pr.grid_nx,
+        update_vision(np.uint64(rng.step_key(pr.seed, k)), st.xy, st.heading, st.mode, pr.targets, st.picked, pr.grid_nx,
                       pr.cell, pr.half, pr.cell_start, pr.cell_items, pr.range2, pr.skin, pr.fov_full, pr.fov_half,
                       pr.fov_bug, pr.p_s2s, pr.p_u2s, st.seen, st.seen_list, st.seen_cnt, st.scratch,
                       st.cand, st.cand_cnt, st.cand_at)
@@ -158,12 +159,14 @@ def test_tumble_angle_distribution():
     """
     cfg = SimConfig.from_dict({"world": custom_world([(-24.0, -24.0)], [(10.0, 10.0, 0.5)]), "swarm": {"n_robots": 1},
                                "controller": {"kind": "rw", "base_tumble": 1.0}})
-    pr = build_params(cfg, 3)
+    run, _, pr = prepared(cfg, 3)
+    fresh = copy.deepcopy((run.st, run.cs))
     angles = []
     for k in range(6000):
-        st = initial_state(cfg, pr)
+        run.st, run.cs = copy.deepcopy(fresh)
+        st = Flat(run.st, run.cs)
         st.counters[0] = k
-        kernel.step(st, pr)
+        step(run)
         if st.turn_left[0] != 0.0:
             angles.append(st.turn_left[0])
     angles = np.array(angles)

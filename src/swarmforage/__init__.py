@@ -9,15 +9,20 @@ The public API::
 
 from .config import ConfigError, SimConfig
 from .result import RunResult
-from .simulation import simulate
+from .simulation import Simulation, simulate
 from .version import __version__
 
-__all__ = ["SimConfig", "ConfigError", "RunResult", "simulate", "__version__"]
+__all__ = ["SimConfig", "ConfigError", "RunResult", "simulate", "Simulation", "register_controller",
+           "Controller", "__version__"]
 
 
-def __getattr__(name):  # lazy: the viewers import matplotlib
+def __getattr__(name):  # lazy: the viewers import matplotlib, the controllers numba
     if name in ("record", "animate"):
         from . import viz
 
         return getattr(viz, name)
+    if name in ("register_controller", "Controller", "load_controller"):
+        from . import controllers
+
+        return getattr(controllers, name)
     raise AttributeError(name)

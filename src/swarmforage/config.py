@@ -18,6 +18,15 @@ controller.home_when_none_left  False      True
 vision.fov_wrap_bug    False               True
 =====================  ==================  ==========================
 
+Stable keys. A configuration's key (:meth:`SimConfig.key`, the basis of every run's seed and
+ledger entry) is the SHA-256 of its canonical JSON. So that a section can grow without moving
+the keys of configurations that already exist, every field added after the first keys were
+made is declared with :func:`added_field`: it is left out of :meth:`SimConfig.to_dict` (and
+so of the key) while its value equals the default it was introduced with. Changing such a
+default is therefore a key change and must never be done; give the field a new name instead.
+A registered controller's section holds its ``kind`` and its own fields only, so registering
+one moves no other configuration's key.
+
 The study's notations parse both ways: gains ``A4m100d-R1m10d`` (:func:`parse_gains`,
 :func:`format_gains`) and comm ``N100-Q40`` (:func:`parse_comm`, :func:`format_comm`).
 """
@@ -35,6 +44,8 @@ from typing import Any
 
 import tomli_w
 
+from .core.errors import ConfigError
+
 __all__ = [
     "ConfigError",
     "WorldConfig",
@@ -51,17 +62,10 @@ __all__ = [
     "parse_comm",
     "format_comm",
     "profile_defaults",
+    "added_field",
+    "register_controller_config",
+    "controller_config_class",
 ]
-
-
-class ConfigError(ValueError):
-    """A configuration value is invalid; the message names the field, the value and what is allowed."""
-
-    def __init__(self, field_name: str, value: Any, allowed: str):
-        self.field_name = field_name
-        self.value = value
-        self.allowed = allowed
-        super().__init__(f"{field_name} = {value!r}: {allowed}")
 
 
 PROFILES = ("paper", "original")
@@ -119,6 +123,33 @@ def _check_bool(name: str, value: Any) -> bool:
 
 def _set(obj, name, value):
     object.__setattr__(obj, name, value)
+
+
+#: metadata key of fields declared with :func:`added_field`
+ADDED = "swarmforage_added"
+
+
+def added_field(default, **kwargs):
+    """A dataclass field added after keys existed: left out of ``to_dict``/``key`` while it equals ``default``.
+
+    Declare every new field of a config section this way (module docstring, "Stable keys").
+    """
+    return field(default=default, metadata={ADDED: True}, **kwargs)
+
+
+def _serialised_fields(section) -> dict[str, Any]:
+    """The fields of one section as they enter ``to_dict`` and the key: ``None`` and unchanged added fields left out."""
+    out = {}
+    for f in fields(section):
+        v = getattr(section, f.name)
+        if v is None:
+            continue
+        if f.metadata.get(ADDED) and v == f.default:
+            continue
+        if isinstance(v, tuple):
+            v = [list(p) for p in v]
+        out[f.name] = v
+    return out
 
 
 # --------------------------------------------------------------------------- notations
@@ -179,6 +210,10 @@ class WorldConfig:
     starts : ``None`` for the ring formation of SPEC §1, or explicit poses
         ``((x, y, yaw), ...)`` in m, m, rad (one per robot).
     layout_seed : seed of the layout generator (the same for the 50 m and 100 m twins).
+    nest_radius : m, the solid disc of the nest at the origin (SPEC §1).
+    home_radius : m, a robot is home when its centre is this close to the origin.
+    pick_radius : m, a target this close to a robot's centre, and in front, is grabbed.
+    pick_half_angle_deg : deg, "in front": heading error below this.
     """
 
     name: str = "One50m"
@@ -186,6 +221,10 @@ class WorldConfig:
     targets: tuple[tuple[float, float], ...] | None = None
     starts: tuple[tuple[float, float, float], ...] | None = None
     layout_seed: int = 2018
+    nest_radius: float = added_field(0.45)
+    home_radius: float = added_field(1.0)
+    pick_radius: float = added_field(0.25)
+    pick_half_angle_deg: float = added_field(30.0)
 
     def __post_init__(self):
         from .worlds import WORLDS  # registry lives with the layout rules
@@ -213,6 +252,12 @@ class WorldConfig:
         if self.starts is not None:
             poses = tuple((float(x), float(y), float(h)) for x, y, h in self.starts)
             _set(self, "starts", poses)
+        _set(self, "nest_radius", _check_number("world.nest_radius", self.nest_radius, 0.0, self.arena_side / 2))
+        _set(self, "home_radius", _check_number("world.home_radius", self.home_radius, 0.0, self.arena_side / 2,
+                                                lo_open=True))
+        _set(self, "pick_radius", _check_number("world.pick_radius", self.pick_radius, 0.0, 100.0, lo_open=True))
+        _set(self, "pick_half_angle_deg", _check_number("world.pick_half_angle_deg", self.pick_half_angle_deg,
+                                                        0.0, 180.0, lo_open=True))
 
 
 @dataclass(frozen=True)
@@ -374,6 +419,25 @@ class RunLimits:
         _set(self, "max_time", _check_number("run.max_time", self.max_time, 0.0, 1e9, lo_open=True))
         _set(self, "stop_fraction", _check_number("run.stop_fraction", self.stop_fraction, 0.0, 1.0, lo_open=True))
 
+    def stop_count(self, n_targets: int) -> int:
+        """Picks that end a run: ``min(T, ceil(stop_fraction·T))`` (a 1e-9 margin absorbs rounding of the product)."""
+        return min(n_targets, int(math.ceil(self.stop_fraction * n_targets - 1e-9)))
+
+    @property
+    def metric_name(self) -> str:
+        """Name of the run's time metric, the time of the stopping pick: ``t_90`` for ``stop_fraction = 0.9``."""
+        pct = self.stop_fraction * 100.0
+        return f"t_{pct:g}" if abs(pct - round(pct)) > 1e-9 else f"t_{int(round(pct))}"
+
+
+def check_vision_steps(vision: "VisionConfig", run: RunLimits) -> None:
+    """The vision rate must divide the step rate ``1/dt``: ``1/(rate_hz·dt)`` steps between updates, an integer."""
+    steps = 1.0 / (vision.rate_hz * run.dt)
+    if steps < 1.0 - 1e-9 or abs(steps - round(steps)) > 1e-6 * steps:
+        raise ConfigError("vision.rate_hz", vision.rate_hz,
+                          f"must divide the step rate 1/run.dt = {1.0 / run.dt:g} Hz (run.dt = {run.dt:g} s): "
+                          f"1/(rate_hz·dt) = {steps:g} steps between updates is not a whole number")
+
 
 # --------------------------------------------------------------------------- the whole
 _SECTIONS = {
@@ -384,6 +448,66 @@ _SECTIONS = {
     "vision": VisionConfig,
     "run": RunLimits,
 }
+
+
+#: controller kind -> its config dataclass. The built-ins share ControllerConfig; registered
+#: controllers add theirs (:func:`register_controller_config`, called by
+#: ``swarmforage.register_controller``).
+CONTROLLER_CONFIGS: dict[str, type] = {kind: ControllerConfig for kind in CONTROLLERS}
+
+
+def register_controller_config(kind: str, config_class: type) -> None:
+    """Make ``kind`` a valid ``controller.kind`` whose section is an instance of ``config_class``."""
+    if not isinstance(kind, str) or not re.match(r"^[A-Za-z][A-Za-z0-9_-]*$", kind):
+        raise ConfigError("controller.kind", kind, "a controller name must be letters, digits, '-' or '_'")
+    names = {f.name for f in fields(config_class)}
+    kind_field = next((f for f in fields(config_class) if f.name == "kind"), None)
+    if kind_field is None or kind_field.default != kind:
+        raise ConfigError(f"{config_class.__name__}.kind", kind_field.default if kind_field else None,
+                          f"a controller config needs a field kind: str = {kind!r}")
+    if kind in CONTROLLERS and config_class is not ControllerConfig:
+        raise ConfigError("controller.kind", kind, "is a built-in controller; choose another name")
+    del names
+    CONTROLLER_CONFIGS[kind] = config_class
+
+
+def controller_config_class(kind: Any) -> type:
+    """The config class of controller ``kind`` (registered controllers named in $SWARMFORAGE_CONTROLLERS are loaded)."""
+    if isinstance(kind, str) and kind not in CONTROLLER_CONFIGS:
+        import os
+
+        if os.environ.get("SWARMFORAGE_CONTROLLERS"):
+            from .controllers import load_controllers_from_env
+
+            load_controllers_from_env()
+    if not isinstance(kind, str) or kind not in CONTROLLER_CONFIGS:
+        raise ConfigError("controller.kind", kind, "must be one of " + ", ".join(CONTROLLER_CONFIGS))
+    return CONTROLLER_CONFIGS[kind]
+
+
+def _section_class(name: str, values: dict[str, Any]) -> type:
+    """The dataclass of section ``name`` (for ``controller``: the class of its ``kind``)."""
+    if name == "controller":
+        return controller_config_class(values.get("kind", "repatt"))
+    return _SECTIONS[name]
+
+
+def _build_section(name: str, values: dict[str, Any]):
+    """One section from a dict: unknown fields and wrong types are :class:`ConfigError`."""
+    klass = _section_class(name, values)
+    allowed = {f.name for f in fields(klass)}
+    for key in values:
+        if key not in allowed:
+            raise ConfigError(f"{name}.{key}", values[key], "unknown field; allowed: " + ", ".join(sorted(allowed)))
+    if name == "world":
+        values = dict(values)
+        for key in ("targets", "starts"):
+            if values.get(key) is not None:
+                values[key] = tuple(tuple(p) for p in values[key])
+    try:
+        return klass(**values)
+    except TypeError as exc:  # wrong value types that the checks could not name
+        raise ConfigError(name, values, str(exc)) from None
 
 
 def profile_defaults(profile: str) -> dict[str, dict[str, Any]]:
@@ -419,8 +543,10 @@ class SimConfig:
     def __post_init__(self):
         _check_choice("profile", self.profile, PROFILES)
         for name, cls in _SECTIONS.items():
+            cls = controller_config_class(getattr(self.controller, "kind", None)) if name == "controller" else cls
             if not isinstance(getattr(self, name), cls):
                 raise ConfigError(name, type(getattr(self, name)).__name__, f"must be a {cls.__name__}")
+        check_vision_steps(self.vision, self.run)
         if self.world.starts is not None and len(self.world.starts) != self.swarm.n_robots:
             raise ConfigError("world.starts", f"{len(self.world.starts)} poses",
                               f"must hold one pose per robot (swarm.n_robots = {self.swarm.n_robots})")
@@ -455,9 +581,12 @@ class SimConfig:
         if unknown:
             raise ConfigError("config", sorted(unknown)[0], "unknown section; allowed: profile, " + ", ".join(_SECTIONS))
         built = {}
-        for name, klass in _SECTIONS.items():
+        for name in _SECTIONS:
             values = {**base.get(name, {}), **(data.get(name) or {})}
+            klass = _section_class(name, values)
             allowed = {f.name for f in fields(klass)}
+            values = {k: v for k, v in values.items()
+                      if k in allowed or k not in base.get(name, {}) or k in (data.get(name) or {})}
             for key in values:
                 if key not in allowed:
                     raise ConfigError(f"{name}.{key}", values[key], "unknown field; allowed: " + ", ".join(sorted(allowed)))
@@ -487,18 +616,10 @@ class SimConfig:
 
     # -- output -------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
-        """Plain nested dict (JSON/TOML-ready); ``None`` values are left out."""
+        """Plain nested dict (JSON/TOML-ready); ``None`` values and unchanged added fields are left out."""
         out: dict[str, Any] = {"profile": self.profile}
         for name in _SECTIONS:
-            sec = {}
-            for f in fields(getattr(self, name)):
-                v = getattr(getattr(self, name), f.name)
-                if v is None:
-                    continue
-                if isinstance(v, tuple):
-                    v = [list(p) for p in v]
-                sec[f.name] = v
-            out[name] = sec
+            out[name] = _serialised_fields(getattr(self, name))
         return out
 
     def to_toml(self) -> str:
@@ -521,11 +642,15 @@ class SimConfig:
                 continue
             if name not in _SECTIONS:
                 raise ConfigError("config", name, "unknown section; allowed: " + ", ".join(_SECTIONS))
-            data[name] = {**data[name], **values}
+            if not isinstance(values, dict):
+                raise ConfigError(name, values, "must be a table of fields")
+            if name == "controller" and _section_class(name, {**data[name], **values}) is not type(self.controller):
+                data[name] = dict(values)  # a controller with another config class: its own fields only
+            else:
+                data[name] = {**data[name], **values}
         # keep explicit values (including switches) rather than re-applying a profile's
         profile = data.pop("profile")
-        built = {n: _SECTIONS[n](**{k: (tuple(tuple(p) for p in v) if k in ("targets", "starts") else v)
-                                     for k, v in data[n].items()}) for n in _SECTIONS}
+        built = {n: _build_section(n, data[n]) for n in _SECTIONS}
         return SimConfig(profile=profile, **built)
 
     # -- convenient views ---------------------------------------------------------

@@ -10,13 +10,11 @@ from typing import Any
 import numpy as np
 
 from .config import SimConfig
+from .modes import SIGNAL_NAMES, STATE_NAMES
 
 __all__ = ["RunResult", "STATE_NAMES", "SIGNAL_NAMES"]
 
-#: Columns of ``RunResult.time_in_state`` (and the state codes 0..4 of a recording).
-STATE_NAMES = ("searching", "acquiring", "homing", "avoiding", "picking", "parked")
-#: Columns of ``RunResult.broadcast_time``; recordings code silence 0, repulsion 1, attraction 2.
-SIGNAL_NAMES = ("repulsion", "attraction")
+# STATE_NAMES (columns of time_in_state) and SIGNAL_NAMES (columns of broadcast_time) live in .modes.
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,9 +1,120 @@
-"""Controllers as parameters of the kernel: Random Walk, RepAtt and route following (ALNS).
+"""Controllers, found by name in one registry: the three built-ins and any a user registers.
 
-The kernel branches on the integer code; everything else a controller needs is data in
-the kernel's parameters (gains, routes).
+Each controller is one module with a :data:`CONTROLLER` record
+(:class:`~swarmforage.controllers.base.Controller`): ``repatt`` (:mod:`.repatt`), ``rw``
+(:mod:`.random_walk`) and ``alns`` route following (:mod:`.route`). A user's controller is
+registered the same way (:func:`register_controller`), from Python or from a file
+(:func:`load_controller`, ``--controller path/to/file.py:NAME`` on the command line); its
+source is remembered in ``$SWARMFORAGE_CONTROLLERS`` so that worker processes started later
+(sweeps) find it too. docs/extending.md shows a complete example.
 """
 
-#: Controller name -> kernel code. Random Walk is RepAtt with all gains 1 (SPEC §5) and
-#: skips the sound computation, which cannot change its decisions.
-CONTROLLER_CODES = {"rw": 0, "repatt": 1, "alns": 2}
+from __future__ import annotations
+
+import hashlib
+import importlib
+import importlib.util
+import os
+import sys
+from pathlib import Path
+
+from ..config import ConfigError, controller_config_class, register_controller_config
+from . import random_walk, repatt, route
+from .base import Controller
+
+__all__ = ["Controller", "CONTROLLERS", "register_controller", "get_controller", "load_controller",
+           "load_controllers_from_env", "ENV"]
+
+#: Environment variable listing the sources (``path.py:NAME`` or ``module:NAME``, separated by ``;``) of registered controllers.
+ENV = "SWARMFORAGE_CONTROLLERS"
+_SEP = ";"
+_LOADED: set[str] = set()  # sources loaded in this process
+
+CONTROLLERS: dict[str, Controller] = {c.name: c for c in (repatt.CONTROLLER, random_walk.CONTROLLER, route.CONTROLLER)}
+
+
+def register_controller(controller: Controller, *, source: str | None = None) -> Controller:
+    """Make ``controller`` available by its name everywhere a built-in one is (run, sweeps, store, recordings).
+
+    ``source`` (``"path/to/file.py:NAME"`` or ``"package.module:NAME"``; found from the
+    controller's module when omitted, if it is importable) is added to ``$SWARMFORAGE_CONTROLLERS``
+    so that worker processes load it too.
+    """
+    if not isinstance(controller, Controller):
+        raise ConfigError("controller", type(controller).__name__, "must be a swarmforage Controller")
+    if controller.name in CONTROLLERS and CONTROLLERS[controller.name] is not controller \
+            and controller.name in ("rw", "repatt", "alns"):
+        raise ConfigError("controller.name", controller.name, "is a built-in controller; choose another name")
+    register_controller_config(controller.name, controller.config)
+    CONTROLLERS[controller.name] = controller
+    source = source or controller.source or _source_of(controller)
+    if source:
+        _LOADED.add(source)
+        listed = [s for s in os.environ.get(ENV, "").split(_SEP) if s]
+        if source not in listed:
+            os.environ[ENV] = _SEP.join(listed + [source])
+    return controller
+
+
+def _source_of(controller: Controller) -> str | None:
+    module = getattr(controller.decide, "py_func", controller.decide).__module__
+    mod = sys.modules.get(module)
+    if mod is None or module == "__main__":
+        return None
+    for name, value in vars(mod).items():
+        if value is controller:
+            path = getattr(mod, "__file__", None)
+            if getattr(mod, "__spec__", None) is not None and mod.__spec__.name == module and \
+                    not module.startswith("swarmforage_user_"):
+                return f"{module}:{name}"
+            return f"{path}:{name}" if path else None
+    return None
+
+
+def get_controller(kind: str) -> Controller:
+    """The registered controller of ``kind``."""
+    controller_config_class(kind)  # loads controllers named in the environment; a clear error if unknown
+    if kind not in CONTROLLERS:
+        raise ConfigError("controller.kind", kind, "must be one of " + ", ".join(CONTROLLERS))
+    return CONTROLLERS[kind]
+
+
+def load_controller(spec: str) -> Controller:
+    """Import ``"path/to/file.py:NAME"`` or ``"package.module:NAME"`` and register the Controller ``NAME`` found there."""
+    if not isinstance(spec, str) or ":" not in spec:
+        raise ConfigError("--controller", spec, "must be a name, or path/to/file.py:NAME (a Controller in that file)")
+    where, _, name = spec.rpartition(":")
+    if where.endswith(".py"):
+        path = Path(where).expanduser().resolve()
+        if not path.is_file():
+            raise ConfigError("--controller", spec, f"no such file: {path}")
+        # the same name in every process: numba's cache keys compiled closures by it
+        module_name = f"swarmforage_user_{path.stem}_{hashlib.sha256(str(path).encode()).hexdigest()[:12]}"
+        module = sys.modules.get(module_name)
+        if module is None:
+            file_spec = importlib.util.spec_from_file_location(module_name, path)
+            module = importlib.util.module_from_spec(file_spec)
+            sys.modules[module_name] = module
+            try:
+                file_spec.loader.exec_module(module)
+            except Exception:
+                del sys.modules[module_name]
+                raise
+        source = f"{path}:{name}"
+    else:
+        try:
+            module = importlib.import_module(where)
+        except ImportError as exc:
+            raise ConfigError("--controller", spec, f"cannot import {where} ({exc})") from None
+        source = spec
+    controller = getattr(module, name, None)
+    if not isinstance(controller, Controller):
+        raise ConfigError("--controller", spec, f"{where} has no Controller named {name}")
+    return register_controller(controller, source=source)
+
+
+def load_controllers_from_env() -> None:
+    """Register every controller listed in ``$SWARMFORAGE_CONTROLLERS`` (in a worker process)."""
+    for spec in [s for s in os.environ.get(ENV, "").split(_SEP) if s]:
+        if spec not in _LOADED:
+            load_controller(spec)

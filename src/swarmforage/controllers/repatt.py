@@ -1,12 +1,26 @@
-"""RepAtt (Algorithm 1 of the study): who broadcasts, and the tumble probability from the signals (SPEC §4–5)."""
+"""RepAtt (Algorithm 1 of the study): who broadcasts, and the tumble probability from the signals (SPEC §4–5).
+
+The controller ``repatt``: searching robots broadcast repulsion, robots that see more targets
+than they can carry broadcast attraction; a searching robot tumbles with
+``P_t = min(1, P_b·G_r·G_a)``, the gains chosen by the sign of each filtered intensity's last
+change. Homing and acquiring are :func:`~swarmforage.controllers.base.home_or_acquire`.
+Its config is :class:`~swarmforage.config.ControllerConfig` (shared with ``rw`` and
+``alns``: the three built-ins keep the one ``controller`` section the study's keys were made
+from).
+"""
 
 from __future__ import annotations
 
-from ..engine.jit import kernel_jit
+import math
+from typing import NamedTuple
 
-# Mode codes shared with the kernel (= indices of result.STATE_NAMES).
-SEARCH, ACQUIRE, HOME, AVOID, PICK, PARKED = 0, 1, 2, 3, 4, 5
-SILENT, REPULSION, ATTRACTION = 0, 1, 2
+import numpy as np
+
+from ..config import ControllerConfig
+from ..core.jit import kernel_jit
+from ..modes import ACQUIRE, ATTRACTION, AVOID, HOME, PARKED, PICK, REPULSION, SEARCH, SILENT
+from .base import Controller, home_or_acquire, tumble
+
 RULE_PAPER, RULE_ORIGINAL = 0, 1
 
 
@@ -58,3 +72,62 @@ def tumble_probability(p_b, dI_r, dI_a, heard_r, heard_a, a_m, a_d, r_m, r_d):
             g_a = a_m
     p = p_b * g_r * g_a
     return 1.0 if p > 1.0 else p
+
+
+class RepAttParams(NamedTuple):
+    a_m: float
+    a_d: float
+    r_m: float
+    r_d: float
+    p_b: float  # P_b per step
+    tumble_mu: float  # rad
+    tumble_sigma: float  # rad
+    bcast_rule: int  # RULE_PAPER or RULE_ORIGINAL
+    home_none_left: bool
+
+
+class TumbleState(NamedTuple):
+    p_t: np.ndarray  # (n,) the tumble probability of each robot's last search step
+
+
+def params(config, prepared=None) -> RepAttParams:
+    c = config.controller
+    return RepAttParams(a_m=c.a_m, a_d=c.a_d, r_m=c.r_m, r_d=c.r_d, p_b=c.base_tumble,
+                        tumble_mu=math.radians(c.tumble_mean_deg), tumble_sigma=math.radians(c.tumble_std_deg),
+                        bcast_rule=RULE_PAPER if c.broadcast_rule == "paper" else RULE_ORIGINAL,
+                        home_none_left=c.home_when_none_left)
+
+
+def state(config, cp, n: int, T: int) -> TumbleState:
+    return TumbleState(np.full(n, cp.p_b))
+
+
+@kernel_jit(inline="always")
+def broadcast(i, st, pr, cs, cp):
+    """:func:`broadcast_signal` of robot ``i``."""
+    sw = st.swarm
+    return broadcast_signal(cp.bcast_rule, sw.mode[i], sw.avoid_from[i], st.senses.seen_cnt[i],
+                            pr.world.capacity - sw.carried[i])
+
+
+@kernel_jit(inline="always")
+def decide(i, k_step, st, pr, cs, cp):
+    """Home, acquire, or search with the RepAtt tumble probability (Algorithm 1)."""
+    goal = home_or_acquire(i, st, pr, cp.home_none_left)
+    if goal != -3:  # modes.DRIVE: searching
+        return goal
+    st.swarm.mode[i] = SEARCH
+    st.swarm.aiming[i] = False
+    se = st.senses
+    p_t = tumble_probability(cp.p_b, se.dI[0, i], se.dI[1, i], se.cnt[0, i] > 0, se.cnt[1, i] > 0, cp.a_m, cp.a_d,
+                             cp.r_m, cp.r_d)
+    cs.p_t[i] = p_t
+    return tumble(i, k_step, p_t, cp.tumble_mu, cp.tumble_sigma, st, pr)
+
+
+def label(config) -> str:
+    return f"repatt {config.controller.gains} {config.comm.notation}"
+
+
+CONTROLLER = Controller(name="repatt", config=ControllerConfig, params=params, state=state, decide=decide,
+                        broadcast=broadcast, uses_sound=True, label=label)

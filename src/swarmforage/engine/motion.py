@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import math
 
-from .jit import kernel_jit
+from ..core.jit import kernel_jit
+from ..modes import PARKED
 
 PI = math.pi
 TWO_PI = 2.0 * math.pi
@@ -70,12 +71,12 @@ def refresh_neighbours(xy, nbr, nbr_cnt, nbr_at, reach2, move2):
 
 
 @kernel_jit(inline="always")
-def overlapping_robot(i, nx, ny, xy, ghost, clear2, nbr, nbr_cnt):
+def overlapping_robot(i, nx, ny, xy, mode, clear2, nbr, nbr_cnt):
     """``(j, d²)`` of the robot closest to the point (nx, ny) among those closer than ``sqrt(clear2)``.
 
     Only robot ``i``'s neighbours are looked at (:func:`refresh_neighbours`: every robot that
     can be that close is on the list, in increasing index, so ties go to the lowest index as
-    in a scan of all robots). Parked robots (``ghost ≠ 0``) are skipped; ``(-1, clear2)``
+    in a scan of all robots). Parked robots (``mode == PARKED``) are skipped; ``(-1, clear2)``
     when there is none.
     """
     best = clear2
@@ -85,14 +86,14 @@ def overlapping_robot(i, nx, ny, xy, ghost, clear2, nbr, nbr_cnt):
         dx = xy[0, j] - nx
         dy = xy[1, j] - ny
         d2 = dx * dx + dy * dy
-        if d2 < best and ghost[j] == 0.0:
+        if d2 < best and mode[j] != PARKED:
             best = d2
             jb = j
     return jb, best
 
 
 @kernel_jit(inline="always")
-def blocking_obstacle(i, nx, ny, xy, ghost, radius, half, nest_radius, nbr, nbr_cnt):
+def blocking_obstacle(i, nx, ny, xy, mode, radius, half, nest_radius, nbr, nbr_cnt):
     """Whether robot ``i`` at the proposed centre (nx, ny) would overlap a wall, the nest or a robot.
 
     Returns ``(blocked, bearing)`` where ``bearing`` (rad, world frame) points from the
@@ -124,7 +125,7 @@ def blocking_obstacle(i, nx, ny, xy, ghost, radius, half, nest_radius, nbr, nbr_
             pen = p
             bearing = math.atan2(-y, -x)
     two_r = 2.0 * radius
-    j, d2 = overlapping_robot(i, nx, ny, xy, ghost, two_r * two_r, nbr, nbr_cnt)
+    j, d2 = overlapping_robot(i, nx, ny, xy, mode, two_r * two_r, nbr, nbr_cnt)
     if j >= 0:
         p = two_r - math.sqrt(d2)
         if p > pen:

@@ -13,9 +13,10 @@ import math
 
 import numpy as np
 
+from ..core import rng
+from ..core.jit import kernel_jit
 from ..models.vision import chain_next
-from . import rng
-from .jit import kernel_jit
+from ..modes import PARKED
 from .motion import wrap
 
 
@@ -39,10 +40,10 @@ def build_grid(targets: np.ndarray, arena_side: float, cell: float):
 
 
 @kernel_jit
-def update_vision(k_step, xy, heading, ghost, targets, picked, grid_nx, cell, half, cell_start, cell_items,
+def update_vision(k_step, xy, heading, mode, targets, picked, grid_nx, cell, half, cell_start, cell_items,
                   range2, skin, fov_full, fov_half, fov_bug, p_s2s, p_u2s, seen, seen_list, seen_cnt, scratch,
                   cand, cand_cnt, cand_at):
-    """One vision update of every robot not parked (``ghost == 0``): redraw its seen set over the targets in view.
+    """One vision update of every robot not parked: redraw its seen set over the targets in view.
 
     Each robot keeps a candidate list of the targets within ``range + skin`` of the point
     ``cand_at`` where the list was built (a Verlet list). Targets do not move, so while the
@@ -52,7 +53,7 @@ def update_vision(k_step, xy, heading, ghost, targets, picked, grid_nx, cell, ha
     reach = math.sqrt(range2) + skin
     draws = (0.0 < p_s2s < 1.0) or (0.0 < p_u2s < 1.0)  # else the chain is deterministic: no key needed
     for i in range(xy.shape[1]):
-        if ghost[i] != 0.0:
+        if mode[i] == PARKED:
             continue
         x = xy[0, i]
         y = xy[1, i]

@@ -29,8 +29,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..engine import rng
-from ..engine.jit import kernel_jit
+from ..core import rng
+from ..core.jit import kernel_jit
 
 __all__ = ["exp_neg", "exp_neg_scaled", "EXP_SCALE", "EXP_NEG_MIN", "PAIR_REFRESH", "pair_refresh_steps",
            "sound_sums", "filter_sample", "intensity"]

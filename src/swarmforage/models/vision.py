@@ -17,8 +17,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..engine import rng
-from ..engine.jit import kernel_jit
+from ..core import rng
+from ..core.jit import kernel_jit
 
 __all__ = ["DetectorPreset", "PRESETS", "stationary_p_s", "chain_next", "get_preset", "register_preset"]
 

@@ -38,7 +38,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Rectangle
 from matplotlib.text import Text
 
-from ..result import SIGNAL_NAMES, STATE_NAMES
+from ..modes import SIGNAL_NAMES, STATE_NAMES
 
 __all__ = [
     "STATE_COLOURS",

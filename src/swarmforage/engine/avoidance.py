@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from ..engine.jit import kernel_jit
+from ..core.jit import kernel_jit
 
 _DEG = math.pi / 180.0
 

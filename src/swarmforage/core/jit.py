@@ -1,0 +1,53 @@
+"""The decorator of every function of the simulation kernel: numba, cached, no reference counting.
+
+numba's runtime (NRT) counts references to each array a compiled function holds: an atomic
+increment and decrement each time an array is bound to a variable, passed to a function or
+read from a tuple. In the kernel that was one fifth of the run time (measured with
+``perf``: ``NRT_incref``/``NRT_decref`` at 20 % of the samples of the standard scenario).
+The kernel never allocates, returns or keeps an array: every array it touches belongs to the
+state and parameter tuples that the Python caller holds for the whole call. So it is
+compiled without the runtime (numba's ``_nrt=False`` flag), which removes the counting and
+leaves every result bit for bit the same. A kernel function therefore must not create
+arrays (``np.empty``, ``np.zeros``, array expressions); numba refuses to compile one that does.
+
+Stable identities. The engine is compiled per controller by a factory whose functions close
+over the controller's compiled functions (:mod:`swarmforage.engine.kernel`). numba's disk
+cache keys a closure by the pickled contents of its cells, and a dispatcher pickles with an
+identity that is random per process (``uuid4``), so a closure over dispatchers would miss
+the cache in every new process. :func:`stable_dispatcher` gives a dispatcher an identity
+derived from its module, name and source instead, which every process computes alike;
+:func:`kernel_jit` does it for every kernel function.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import inspect
+
+from numba import njit
+
+__all__ = ["kernel_jit", "stable_dispatcher"]
+
+
+def stable_dispatcher(dispatcher, label: str | None = None):
+    """Give ``dispatcher`` a process-independent identity (from ``label`` or its module, name and source)."""
+    fn = dispatcher.py_func
+    if label is None:
+        try:
+            src = inspect.getsource(fn)
+        except (OSError, TypeError):
+            src = fn.__code__.co_code.hex()
+        label = f"{fn.__module__}.{fn.__qualname__}:{hashlib.sha256(src.encode()).hexdigest()[:16]}"
+    if getattr(dispatcher, "_MemoMixin__uuid", None) is None:
+        dispatcher._set_uuid("swarmforage:" + label)
+    return dispatcher
+
+
+def kernel_jit(fn=None, *, label: str | None = None, **options):
+    """``numba.njit(cache=True, _nrt=False, **options)``, usable bare or with options, with a stable identity."""
+    decorate = njit(cache=True, _nrt=False, **options)
+
+    def wrap(f):
+        return stable_dispatcher(decorate(f), label)
+
+    return wrap if fn is None else wrap(fn)

@@ -1,0 +1,78 @@
+"""Sound-noise forms as plug-ins: each is one entry of :data:`NOISE_FORMS`, applied at one place.
+
+A form gives, per step, the noise variance ``W[k, i]`` of listener ``i``'s noise-free sum
+``S[k, i]`` of signal ``k`` (SPEC §4); the engine calls its ``variance`` function once per
+step, right after the sums, and the average filter (:func:`~swarmforage.models.comm.filter_sample`)
+turns the block's summed variance into one Gaussian draw per (listener, signal, block). A new
+form is a :class:`NoiseForm` registered with :func:`register_noise_form`: its ``params``
+turns the comm section into a tuple of numbers, its ``variance`` is a compiled function
+``variance(k_step, xy, bcast, V, comm, W)`` (``comm`` the engine's
+:class:`~swarmforage.engine.state.CommParams`, whose ``noise`` field is that tuple). No file
+under ``engine/`` changes: the engine is compiled around whichever form a run uses.
+
+Forms:
+
+- ``paper``: ε ~ N(0, (c·x)²) per term, so ``W = (c·x)²·Σ_j A_j² = (c·x)²·V``;
+- ``original``: per term a relative std ``s_j ~ N(μ·x, σ·x)``, so ``W = Σ_j s_j² A_j²``
+  (:func:`~swarmforage.models.comm.term_variance_original`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+from ..core.errors import ConfigError
+from ..core.jit import kernel_jit
+from .comm import term_variance_original
+
+__all__ = ["NoiseForm", "NOISE_FORMS", "register_noise_form", "noise_form"]
+
+
+@dataclass(frozen=True)
+class NoiseForm:
+    """One noise form: ``params(comm_config) -> tuple`` and the compiled ``variance`` (see the module docstring)."""
+
+    name: str
+    params: Callable
+    variance: object
+
+
+@kernel_jit(inline="always")
+def paper_variance(k_step, xy, bcast, V, comm, W):
+    """``W[k, i] = (c·x)²·V[k, i]`` (``comm.noise = ((c·x)²,)``)."""
+    coef = comm.noise[0]
+    for i in range(V.shape[1]):
+        W[0, i] = coef * V[0, i]
+        W[1, i] = coef * V[1, i]
+
+
+@kernel_jit(inline="always")
+def original_variance(k_step, xy, bcast, V, comm, W):
+    """``W[k, i] = Σ_j s_ij² A_ij²``, ``s_ij ~ N(μ·x, σ·x)`` (``comm.noise = (x, μ, σ)``); 0 when ``x = 0``."""
+    x = comm.noise[0]
+    if x > 0.0:
+        term_variance_original(xy, bcast, comm.A0, comm.Ae, comm.alpha, x, comm.noise[1], comm.noise[2], k_step, W)
+    else:
+        W[:, :] = 0.0
+
+
+NOISE_FORMS: dict[str, NoiseForm] = {
+    "paper": NoiseForm("paper", lambda c: ((c.noise_rel_std * c.noise) ** 2,), paper_variance),
+    "original": NoiseForm("original", lambda c: (c.noise, c.orig_noise_mean, c.orig_noise_std), original_variance),
+}
+
+
+def register_noise_form(form: NoiseForm) -> None:
+    """Add a noise form for this process (its name becomes a valid ``comm.noise_form``)."""
+    from .. import config
+
+    NOISE_FORMS[form.name] = form
+    if form.name not in config.NOISE_FORMS:
+        config.NOISE_FORMS = config.NOISE_FORMS + (form.name,)
+
+
+def noise_form(name: str) -> NoiseForm:
+    if name not in NOISE_FORMS:
+        raise ConfigError("comm.noise_form", name, "must be one of " + ", ".join(NOISE_FORMS))
+    return NOISE_FORMS[name]
