@@ -39,6 +39,7 @@ TUMBLE = 2  # index 0: tumble or not; normal index 1: tumble angle
 NOISE = 3  # normal index k: block noise of signal k (0 repulsion, 1 attraction)
 AVOID = 4  # index 0: side, 1: angle, 2: escape length, 3: abandon
 NOISE_TERM = 5  # original noise form: normal index = source robot (its relative std s_j)
+CONTROLLER = 6  # a registered controller's own draws (index: its choice); the built-ins use TUMBLE
 
 
 @kernel_jit
