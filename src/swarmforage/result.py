@@ -22,8 +22,11 @@ class RunResult:
     """Outcome of ``simulate(config, seed)``.
 
     Times are simulated seconds. ``pick_times[k]`` is when target ``k`` was grabbed (NaN if
-    never); ``t_90`` is the time of the ``ceil(0.9·T)``-th pick (``None`` if the run ended
-    before it, which is then ``censored``).
+    never); ``t_90`` is the run's time metric, the time of the stopping pick — the
+    ``ceil(stop_fraction·T)``-th, so the ``ceil(0.9·T)``-th for the study's 0.9 — (``None``
+    if the run ended before it, which is then ``censored``); :attr:`time_metric` names it
+    (``t_90``, or e.g. ``t_50`` for ``stop_fraction = 0.5``). The field keeps its name so
+    that every stored result and table reads the same; a finished run always has it.
     """
 
     t_90: float | None
@@ -42,6 +45,11 @@ class RunResult:
     config: SimConfig
     version: str
     recording: Any = field(default=None, repr=False)  # swarmforage.recording.Recording or None
+
+    @property
+    def time_metric(self) -> str:
+        """Name of what :attr:`t_90` holds: ``t_90`` for ``stop_fraction = 0.9``, else e.g. ``t_50``."""
+        return self.config.run.metric_name
 
     def time_to_pick(self, count: int) -> float | None:
         """Time (s) of the ``count``-th pick, or ``None`` if fewer were picked."""

@@ -303,6 +303,12 @@ def _build(controller, noise, label: str) -> Engine:
             step(st, pr, cs, cp)
         return counters[0]
 
+    # One cache index file per (controller, noise form): numba names it after the qualified
+    # name, and an index that mentions a controller's records can only be read where that
+    # controller is loaded.
+    prefix = f"engine_{controller.name}_{controller.identity}_{noise.name}"
+    for fn in (act_all, communicate, step, run_until):
+        fn.__qualname__ = f"{prefix}.{fn.__name__}"
     act_all = kernel_jit(act_all, inline="always", label=f"act_all[{label}]")
     communicate = kernel_jit(communicate, inline="always", label=f"communicate[{label}]")
     step = kernel_jit(step, inline="always", label=f"step[{label}]")
