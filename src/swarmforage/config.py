@@ -558,10 +558,9 @@ class SimConfig:
 
         ``SimConfig.from_profile("original", comm={"noise": 0}, swarm={"n_robots": 9})``
         """
-        merged: dict[str, Any] = {"profile": profile}
-        base = profile_defaults(profile)
+        merged: dict[str, Any] = {"profile": profile}  # from_dict applies the profile's switches first
         for name in _SECTIONS:
-            merged[name] = {**base.get(name, {}), **(sections.pop(name, None) or {})}
+            merged[name] = dict(sections.pop(name, None) or {})
         if sections:
             raise ConfigError("config", sorted(sections), "unknown sections; allowed: " + ", ".join(_SECTIONS))
         return cls.from_dict(merged)

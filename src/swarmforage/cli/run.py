@@ -40,7 +40,9 @@ def add_config_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", metavar="TOML", default=None, help="start from this config file")
     p.add_argument("--profile", choices=("paper", "original"), default=None, help="switch set of SPEC §9 (default paper)")
     add_world_options(p, default=None)
-    p.add_argument("--controller", choices=("rw", "repatt", "alns"), default=None)
+    p.add_argument("--controller", default=None, metavar="NAME|FILE.py:NAME",
+                   help="rw, repatt, alns, a registered controller, or a Controller in a file, e.g. "
+                        "examples/controllers/levy.py:LEVY")
     p.add_argument("--gains", default=None, help="e.g. A4m100d-R1m10d")
     p.add_argument("--comm", default=None, help="noise and filter, e.g. N100-Q40")
     p.add_argument("--robots", type=int, default=None)
@@ -84,7 +86,16 @@ def config_from_args(args: argparse.Namespace) -> SimConfig:
         if w.starts is not None:
             world["starts"] = w.starts
     if args.controller:
-        sec("controller")["kind"] = args.controller
+        kind = args.controller
+        if ":" in kind:
+            from ..controllers import load_controller
+
+            kind = load_controller(kind).name
+        from ..config import controller_config_class
+
+        if controller_config_class(kind) is not controller_config_class(sec("controller").get("kind", "repatt")):
+            data["controller"] = {}  # another controller's section: its own fields only
+        sec("controller")["kind"] = kind
     if args.gains:
         a_m, a_d, r_m, r_d = parse_gains(args.gains)
         sec("controller").update(a_m=a_m, a_d=a_d, r_m=r_m, r_d=r_d)
@@ -134,12 +145,12 @@ def cmd_run(args) -> int:
     if args.record:
         _check_writable(args.record)
     routes = None
-    if config.controller.kind == "alns":  # plan first (cached), showing the planner's progress
-        from ..planning import routes_for
+    if config.controller.kind == "alns":  # the route controller's preparation step, showing the planner's progress
+        from ..controllers import get_controller
         from .plan import PlanProgress
 
         printer = None if args.json else PlanProgress()
-        routes = routes_for(config, progress=printer)
+        routes = get_controller("alns").prepare(config, progress=printer)
         if printer is not None:
             printer.finish()
     result = simulate(config, args.seed, record_every=record_every, progress=progress, routes=routes)
@@ -154,7 +165,7 @@ def cmd_run(args) -> int:
         sys.stderr.write("\n")
     t90 = f"{result.t_90:.1f} s" if result.t_90 is not None else "not reached (censored)"
     print(f"{config.label} on {config.world.name}, {config.swarm.n_robots} robots, seed {args.seed}")
-    print(f"  t_90      {t90}")
+    print(f"  {result.time_metric:<9} {t90}")
     print(f"  picked    {result.picked} of {len(result.pick_times)} (delivered {result.delivered})")
     print(f"  censored  {result.censored}")
     print(f"  simulated {result.t_end:.1f} s in {result.steps} steps")
