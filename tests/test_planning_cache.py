@@ -71,3 +71,34 @@ def test_memory_only_cache_writes_nothing(tmp_path, monkeypatch):
     cache = PlanCache(False)
     assert cache.get(problem(), 10, 0) is cache.get(problem(), 10, 0)
     assert not list(tmp_path.iterdir())
+
+
+class SlowFilePlanner:
+    """Plans after a pause and leaves one line per call in ``log`` (picklable, for worker processes)."""
+
+    def __init__(self, log):
+        self.log = str(log)
+
+    def __call__(self, *args, **kwargs):
+        import time
+
+        with open(self.log, "a") as f:
+            f.write("planned\n")
+        time.sleep(0.5)
+        return plan(*args, **kwargs)
+
+
+def _plan_in_worker(folder, log):
+    return PlanCache(folder, planner=SlowFilePlanner(log)).get(problem(), 30, 1).routes
+
+
+def test_parallel_workers_plan_an_instance_once(tmp_path):
+    """Two processes miss at once: the lock lets one plan while the other waits and reads its file."""
+    import concurrent.futures as cf
+    import multiprocessing as mp
+
+    log = tmp_path / "calls.txt"
+    with cf.ProcessPoolExecutor(max_workers=2, mp_context=mp.get_context("spawn")) as pool:
+        routes = list(pool.map(_plan_in_worker, [tmp_path / "plans"] * 2, [log] * 2))
+    assert routes[0] == routes[1]
+    assert log.read_text().count("planned") == 1

@@ -6,10 +6,17 @@ Key: SHA-256 of the instance (:meth:`~.problem.Problem.key`: targets, start posi
 ``~/.cache/swarmforage/plans``; one JSON file per plan, written atomically (temporary file +
 ``os.replace``), so parallel workers never read half a file. A file that cannot be read or
 does not match its key is treated as missing and written again.
+
+Parallel workers of one machine plan an instance once: on a miss a worker takes an
+exclusive lock on a file named after the folder and the key in the system's temporary
+folder (``fcntl.flock``, released when the process ends even if it dies; kept out of the
+cache folder so that it holds plans only), looks again, and only then plans; the others
+wait on the lock and then read the plan it wrote.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
@@ -67,9 +74,12 @@ class PlanCache:
         folder = self.folder()
         result = self._load(folder / f"{key}.json", key, problem) if folder is not None else None
         if result is None:
-            result = self._planner(problem, iterations=iterations, seed=seed, progress=progress)
-            if folder is not None:
-                atomic_write_text(folder / f"{key}.json", json.dumps({"key": key, **result.to_dict()}))
+            with _file_lock(_lock_path(folder, key) if folder is not None else None):
+                result = self._load(folder / f"{key}.json", key, problem) if folder is not None else None
+                if result is None:  # still missing once we hold the lock: this process plans it
+                    result = self._planner(problem, iterations=iterations, seed=seed, progress=progress)
+                    if folder is not None:
+                        atomic_write_text(folder / f"{key}.json", json.dumps({"key": key, **result.to_dict()}))
         self._memory[key] = result
         return result
 
@@ -86,6 +96,30 @@ class PlanCache:
                         seed=int(data["seed"]), runtime_s=float(data["runtime_s"]))
         except (OSError, ValueError, KeyError, TypeError, AttributeError):
             return None
+
+
+def _lock_path(folder: Path, key: str) -> Path:
+    import tempfile
+
+    where = hashlib.sha256(str(folder.resolve()).encode()).hexdigest()[:16]
+    return Path(tempfile.gettempdir()) / "swarmforage-plan-locks" / f"{where}-{key}.lock"
+
+
+@contextlib.contextmanager
+def _file_lock(path: Path | None):
+    """An exclusive advisory lock on ``path`` for the ``with`` block (nothing when ``path`` is None)."""
+    if path is None:
+        yield
+        return
+    import fcntl
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "a") as handle:
+        fcntl.flock(handle.fileno(), fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle.fileno(), fcntl.LOCK_UN)
 
 
 _DEFAULT: PlanCache | None = None
