@@ -45,7 +45,7 @@ import numpy as np
 
 from .atomic import atomic_write
 from .config import ConfigError, SimConfig
-from .result import SIGNAL_NAMES, STATE_NAMES
+from .modes import SIGNAL_NAMES, STATE_NAMES
 
 if TYPE_CHECKING:  # pragma: no cover
     from .result import RunResult
