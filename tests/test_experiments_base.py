@@ -168,7 +168,7 @@ def test_user_experiment_from_toml(tmp_path):
 @pytest.mark.parametrize("change, match", [
     ({"experiment": {"name": "foraging"}}, "study experiment"),
     ({"experiment": {"name": "x", "colour": 1}}, "unknown key"),
-    ({"axes": {"swarm.n_robotz": [1]}}, "does not have"),
+    ({"axes": {"swarm.n_robotz": [1]}}, "unknown field|does not have"),
     ({"axes": {"world": ["Mars"]}}, "axes.world"),
     ({"axes": {"world": []}}, "non-empty"),
     ({"base": {"swarm": {"n_robots": 0}}}, "swarm.n_robots"),

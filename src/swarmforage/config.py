@@ -643,8 +643,12 @@ class SimConfig:
                 raise ConfigError("config", name, "unknown section; allowed: " + ", ".join(_SECTIONS))
             if not isinstance(values, dict):
                 raise ConfigError(name, values, "must be a table of fields")
-            if name == "controller" and _section_class(name, {**data[name], **values}) is not type(self.controller):
-                data[name] = dict(values)  # a controller with another config class: its own fields only
+            new_class = _section_class(name, {**data[name], **values}) if name == "controller" else None
+            if new_class is not None and new_class is not type(self.controller):
+                # a controller with another config class: the profile's switches it has, then the given values
+                own = {f.name for f in fields(new_class)}
+                switches = profile_defaults(self.profile).get("controller", {})
+                data[name] = {**{k: v for k, v in switches.items() if k in own}, **values}
             else:
                 data[name] = {**data[name], **values}
         # keep explicit values (including switches) rather than re-applying a profile's

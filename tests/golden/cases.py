@@ -51,4 +51,7 @@ for prof in ("paper", "original"):
 # Stopping early and a run that hits its time limit (censored).
 _add("censored-rw-One100m", "paper", 41, world={"name": "One100m"}, controller={"kind": "rw"},
      run={"max_time": 60.0})
+# The one golden changed on purpose (issue 11, stop_fraction fix): the run's time metric follows
+# stop_fraction, so t_90 went from null (the 0.9 pick never happens in a run that stops at 0.5)
+# to 200.075, the time of the 100th of 200 picks (= t_end). Every other byte is as recorded.
 _add("stop-half-Two50m", "paper", 42, world={"name": "Two50m"}, run={"stop_fraction": 0.5, "max_time": 400.0})
