@@ -39,6 +39,7 @@ from ..core import rng
 from ..core.jit import kernel_jit
 from ..modes import ACQUIRE, DRIVE, GOAL_NEST, HOLD, HOME, SEARCH, SILENT
 from ..engine.motion import wrap
+from ..engine.state import DELIVERED, PICKED
 
 __all__ = ["Controller", "NoState", "no_state", "silent", "nothing_on_pick", "at_home", "deliver", "commit_turn",
            "nearest_seen", "home_or_acquire", "tumble"]
@@ -126,7 +127,7 @@ def at_home(i, st, pr):
 @kernel_jit(inline="always")
 def deliver(i, st):
     """Robot ``i`` drops everything it carries at the nest (counted as delivered)."""
-    st.tallies.counters[2] += st.swarm.carried[i]
+    st.tallies.counters[DELIVERED] += st.swarm.carried[i]
     st.swarm.carried[i] = 0
 
 
@@ -171,7 +172,7 @@ def home_or_acquire(i, st, pr, home_none_left):
     carried = sw.carried
     m = mode[i]
     if m != HOME and (carried[i] >= pr.world.capacity or (
-            home_none_left and carried[i] > 0 and st.tallies.counters[1] == pr.world.T)):
+            home_none_left and carried[i] > 0 and st.tallies.counters[PICKED] == pr.world.T)):
         m = HOME
     if m == HOME:
         if at_home(i, st, pr):

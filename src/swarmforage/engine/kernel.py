@@ -48,6 +48,7 @@ from ..models.comm import filter_sample, sound_sums
 from ..modes import ACQUIRE, AVOID, DRIVE, GOAL_NEST, HOLD, HOME, NO_OVERRIDE, PARKED, PICK, SEARCH
 from .motion import blocking_obstacle, clamp_turn, refresh_neighbours, wrap
 from .perception import update_vision
+from .state import PICKED, STEP
 
 __all__ = ["Engine", "compile_engine", "begin_avoidance", "grab"]
 
@@ -92,7 +93,7 @@ def grab(i, t, k, picked, pick_time, picked_by, counters, carried, picks, seen, 
     picked[t] = 1
     pick_time[t] = (k + 1) * dt
     picked_by[t] = i
-    counters[1] += 1
+    counters[PICKED] += 1
     carried[i] += 1
     picks[i] += 1
     if seen[i, t] != 0:  # it knows it took it
@@ -169,7 +170,7 @@ def _build(controller, noise, label: str) -> Engine:
         pw = pr.world
         targets = pw.targets
         n = pw.n
-        has_override = counters[0] == override_at_step(override)
+        has_override = counters[STEP] == override_at_step(override)
         refresh_neighbours(xy, nbr, nbr_cnt, wk.nbr_at, pw.nbr_reach2, pw.nbr_move2)
         for i in range(n):
             m = mode[i]
@@ -270,7 +271,7 @@ def _build(controller, noise, label: str) -> Engine:
         pc = pr.comm
         wk = st.work
         xy = st.swarm.xy
-        sound_sums(st.tallies.counters[0], xy, bcast, pc.A0, pc.Ae, pc.alpha, pc.exact_exp, pc.pair_refresh,
+        sound_sums(st.tallies.counters[STEP], xy, bcast, pc.A0, pc.Ae, pc.alpha, pc.exact_exp, pc.pair_refresh,
                    wk.pair_d, wk.pair_e, wk.pair_at, se.S, se.V, se.cnt)
         noise_variance(k_step, xy, bcast, se.V, pc, se.W)  # the one place noise enters
         filter_sample(se.S, se.W, pc.queue, k_step, se.blk_sum, se.blk_var, se.blk_cnt, se.prev, se.curr, se.dI,
@@ -279,7 +280,7 @@ def _build(controller, noise, label: str) -> Engine:
     def step(st, pr, cs, cp):
         """Advance the whole swarm by one time step ``dt``."""
         counters = st.tallies.counters
-        k = counters[0]
+        k = counters[STEP]
         ks = rng.step_key(pr.world.seed, k)
         pv = pr.vision
         if uses_vision and k % pv.vis_every == 0:
@@ -293,15 +294,15 @@ def _build(controller, noise, label: str) -> Engine:
         if uses_sound:
             communicate(ks, st, pr, cs, cp)
         act_all(k, ks, st, pr, cs, cp)
-        counters[0] = k + 1
+        counters[STEP] = k + 1
 
     def run_until(st, pr, cs, cp, step_limit):
         """Step until ``stop_count`` targets are picked or ``step_limit`` steps are done; returns the step count."""
         counters = st.tallies.counters
         stop_count = pr.world.stop_count
-        while counters[0] < step_limit and counters[1] < stop_count:
+        while counters[STEP] < step_limit and counters[PICKED] < stop_count:
             step(st, pr, cs, cp)
-        return counters[0]
+        return counters[STEP]
 
     # One cache index file per (controller, noise form): numba names it after the qualified
     # name, and an index that mentions a controller's records can only be read where that
