@@ -97,3 +97,20 @@ def test_bench_two_cores_json(capsys):
 def test_bench_rejects_bad_cores():
     r = cli("bench", "--cores", "0")
     assert r.returncode == 2 and "--cores = 0" in r.stderr
+
+
+def test_run_with_a_controller_from_a_file(tmp_path):
+    """``--controller FILE.py:NAME`` loads, registers and runs a user controller; its fields are --set-able."""
+    from pathlib import Path
+
+    levy = Path(__file__).resolve().parents[1] / "examples" / "controllers" / "levy.py"
+    r = cli("run", "--controller", f"{levy}:LEVY", "--set", "controller.mu=1.5", "--robots", "6", "--max-time", "20",
+            "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["config"]["controller"] == {"kind": "levy", "mu": 1.5, "min_step": 0.5, "max_step": 50.0,
+                                           "home_when_none_left": False}
+    bad = cli("run", "--controller", f"{levy}:LEVY", "--set", "controller.mu=7", "--max-time", "1")
+    assert bad.returncode == 2 and "controller.mu = 7" in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
+    missing = cli("run", "--controller", f"{tmp_path}/none.py:X")
+    assert missing.returncode == 2 and "no such file" in missing.stderr

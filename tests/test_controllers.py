@@ -166,3 +166,18 @@ def test_a_worker_process_finds_the_registered_controller():
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, cwd=str(ROOT))
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "200"
+
+
+def test_a_registered_controller_is_an_algorithm_label():
+    from swarmforage.experiments.algorithms import algorithm_overrides, apply_algorithm
+    from swarmforage.experiments.user import user_experiment
+
+    register_controller(STEADY)
+    assert algorithm_overrides("steady") == {"controller": {"kind": "steady"}}
+    cfg = apply_algorithm(SimConfig.from_profile("original"), "steady")
+    assert cfg.controller == SteadyConfig() and cfg.comm.noise_form == "original"
+    exp = user_experiment({"experiment": {"name": "rw-vs-steady", "reps": 1}, "axes": {"algorithm": ["rw", "steady"]}})
+    kinds = [json.loads(s.config_json)["controller"]["kind"] for s in exp.specs()]
+    assert kinds == ["rw", "steady"]
+    with pytest.raises(ConfigError, match="algorithm"):
+        algorithm_overrides("nope")

@@ -8,6 +8,8 @@ label       configuration
             noise level X % (``comm.noise = X/100``), average filter of Y samples;
             ``n0q1`` = N0-Q1, ``n100q40`` = N100-Q40, ``n100q8`` … for the queue study
 ``alns``    route following of the centralised ALNS plan (``controller.kind = "alns"``)
+``NAME``    a registered controller (``swarmforage.register_controller``), its defaults:
+            ``controller.kind = NAME``; comm as in the base configuration
 ==========  ====================================================================
 """
 
@@ -16,7 +18,7 @@ from __future__ import annotations
 import re
 from typing import Any
 
-from ..config import ConfigError, SimConfig, format_comm, parse_gains
+from ..config import CONTROLLER_CONFIGS, CONTROLLERS, ConfigError, SimConfig, format_comm, parse_gains
 
 __all__ = ["BEST_GAINS", "RW_GAINS", "STUDY_ALGORITHMS", "algorithm_overrides", "apply_algorithm",
            "display_name", "algorithm_order", "comm_label"]
@@ -51,9 +53,13 @@ def algorithm_overrides(label: str, gains: str = BEST_GAINS) -> dict[str, dict[s
     """The config sections an algorithm label sets (see the module table)."""
     if label in _KIND_LABELS:
         return {k: dict(v) for k, v in _KIND_LABELS[label].items()}
+    if label in CONTROLLER_CONFIGS and label not in CONTROLLERS:  # a registered controller
+        return {"controller": {"kind": label}}
     comm = _parse_comm_label(label)
     if comm is None or comm[1] < 1:
-        raise ConfigError("algorithm", label, "must be rw, alns or nXqY (RepAtt with comm NX-QY, e.g. n100q40)")
+        registered = [k for k in CONTROLLER_CONFIGS if k not in CONTROLLERS]
+        raise ConfigError("algorithm", label, "must be rw, alns, nXqY (RepAtt with comm NX-QY, e.g. n100q40)"
+                          + "".join(f", {k}" for k in registered) + " or a registered controller")
     a_m, a_d, r_m, r_d = parse_gains(gains)
     return {"controller": {"kind": "repatt", "a_m": a_m, "a_d": a_d, "r_m": r_m, "r_d": r_d},
             "comm": {"noise": comm[0], "queue": comm[1]}}
