@@ -11,7 +11,7 @@ from swarmforage import SimConfig
 from swarmforage.core import rng as krng
 from swarmforage.worlds import WORLDS
 
-from .engine_helpers import Flat, prepared, step
+from .engine_helpers import prepared, step
 from .reference import RefRng, mix, reference_params, reference_step
 
 FLOAT_FIELDS_TOL = 1e-9  # kernel factors vs np.exp: < 1.2e-13 relative (exp_neg, carried rows); sums of ~36 terms <= 350

@@ -66,7 +66,11 @@ class NumbaRun:
 
     @property
     def step_count(self) -> int:
-        return int(self.st.tallies.counters[0])
+        return int(self.st.tallies.counters[0])  # engine.state.STEP
+
+    @property
+    def picked_count(self) -> int:
+        return int(self.st.tallies.counters[1])  # engine.state.PICKED
 
 
 class NumbaBackend:
@@ -82,18 +86,20 @@ class NumbaBackend:
         return int(run.engine.run_until(run.st, run.pr, run.cs, run.cp, step_limit))
 
     def result(self, run: NumbaRun, recording=None) -> RunResult:
+        from .engine.state import DELIVERED, PICKED, STEP
+
         st, pw = run.st, run.pr.world
         tg, ta = st.targets, st.tallies
         stop_count = pw.stop_count
         times = np.sort(tg.pick_time[np.isfinite(tg.pick_time)])
         # the time metric follows run.stop_fraction: the time of the stopping pick
         t_stop = float(times[stop_count - 1]) if len(times) >= stop_count else None
-        picked = int(ta.counters[1])
+        picked = int(ta.counters[PICKED])
         return RunResult(
-            t_90=t_stop, t_end=int(ta.counters[0]) * pw.dt, censored=picked < stop_count, picked=picked,
-            delivered=int(ta.counters[2]), pick_times=tg.pick_time.copy(), picked_by=tg.picked_by.copy(),
+            t_90=t_stop, t_end=int(ta.counters[STEP]) * pw.dt, censored=picked < stop_count, picked=picked,
+            delivered=int(ta.counters[DELIVERED]), pick_times=tg.pick_time.copy(), picked_by=tg.picked_by.copy(),
             robot_distance=ta.dist.copy(), robot_picks=ta.picks.copy(), time_in_state=ta.tis * pw.dt,
-            broadcast_time=ta.bct * pw.dt, steps=int(ta.counters[0]), seed=run.seed, config=run.config,
+            broadcast_time=ta.bct * pw.dt, steps=int(ta.counters[STEP]), seed=run.seed, config=run.config,
             version=code_version(), recording=recording,
         )
 
@@ -250,7 +256,7 @@ class Simulation:
 
     @property
     def picked_count(self) -> int:
-        return int(self._run.st.tallies.counters[1])
+        return self._run.picked_count
 
     @property
     def targets(self) -> np.ndarray:

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..config import ControllerConfig
 from ..core.jit import kernel_jit
-from ..modes import ACQUIRE, ATTRACTION, AVOID, HOME, PARKED, PICK, REPULSION, SEARCH, SILENT
+from ..modes import ATTRACTION, AVOID, HOME, PARKED, PICK, REPULSION, SEARCH, SILENT
 from .base import Controller, home_or_acquire, tumble
 
 RULE_PAPER, RULE_ORIGINAL = 0, 1
