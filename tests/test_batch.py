@@ -64,3 +64,16 @@ def test_script_without_main_guard_runs(tmp_path):
     out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=240)
     assert out.returncode == 0, out.stderr[-2000:]
     assert json.loads(out.stdout.strip().splitlines()[-1]) == 4
+
+
+def test_result_repr_is_compact_and_times_are_labelled():
+    r = simulate(BASE, 3)
+    text = repr(r)
+    assert len(text) < 250 and "\n" not in text and "array" not in text
+    assert "seed=3" in text and "One50m" in text
+    assert list(r.state_time) == ["searching", "acquiring", "homing", "avoiding", "picking", "parked"]
+    assert np.array_equal(r.state_time["homing"], r.time_in_state[:, 2])
+    assert list(r.signal_time) == ["repulsion", "attraction"]
+    row = r.to_row()
+    assert row["time_homing_s"] == r.time_in_state[:, 2].mean()
+    assert row["swarm.n_robots"] == 4 and row["seed"] == 3

@@ -8,16 +8,17 @@ import pytest
 
 from swarmforage import SimConfig
 from swarmforage.config import ConfigError
-from swarmforage.geometry import NEST_RADIUS_M, first_overlap
+from swarmforage.geometry import first_overlap
 from swarmforage.worlds import WORLDS, generate_targets, targets_follow_world
 
 from .reliability_cli import assert_failed_cleanly, assert_unchanged, run_cli, snapshot
 
 
-def test_nest_radius_mirrors_the_engine():
-    from swarmforage.engine.state import NEST_RADIUS
-
-    assert NEST_RADIUS_M == NEST_RADIUS
+def test_checks_use_the_worlds_own_nest_radius():
+    targets = ((0.6, 0.0), (5.0, 5.0))
+    SimConfig.from_dict({"world": {"name": "custom", "arena_side": 20.0, "targets": targets}})
+    with pytest.raises(ConfigError, match="world.targets"):
+        SimConfig.from_dict({"world": {"name": "custom", "arena_side": 20.0, "targets": targets, "nest_radius": 0.7}})
 
 
 @pytest.mark.parametrize("name", list(WORLDS))

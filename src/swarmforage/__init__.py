@@ -9,13 +9,14 @@ The public API::
 
 from .config import ConfigError, SimConfig
 from .result import RunResult
-from .simulation import simulate
+from .simulation import Simulation, simulate
 from .version import __version__
 
-__all__ = ["SimConfig", "ConfigError", "RunResult", "simulate", "__version__"]
+__all__ = ["SimConfig", "ConfigError", "RunResult", "simulate", "Simulation", "register_controller",
+           "Controller", "sweep", "__version__"]
 
 
-def __getattr__(name):  # lazy: the viewers import matplotlib, the batch API pandas
+def __getattr__(name):  # lazy: the viewers import matplotlib, the controllers numba, the batch API pandas
     if name in ("record", "animate"):
         from . import viz
 
@@ -24,4 +25,8 @@ def __getattr__(name):  # lazy: the viewers import matplotlib, the batch API pan
         from .batch import sweep
 
         return sweep
+    if name in ("register_controller", "Controller", "load_controller"):
+        from . import controllers
+
+        return getattr(controllers, name)
     raise AttributeError(name)

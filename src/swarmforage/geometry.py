@@ -24,11 +24,8 @@ import math
 
 import numpy as np
 
-__all__ = ["NEST_RADIUS_M", "check_targets", "check_starts"]
+__all__ = ["check_targets", "check_starts"]
 
-#: Radius of the nest disc, m (SPEC §1). The same value as ``engine.state.NEST_RADIUS``,
-#: defined here so the checks need not import the compiled engine.
-NEST_RADIUS_M = 0.45
 _EPS = 1e-9  # m: ring formations put touching robots exactly 2r apart
 
 
@@ -42,7 +39,7 @@ def _point(p) -> tuple:
     return tuple(round(float(v), 6) for v in p)
 
 
-def check_targets(targets: np.ndarray, nest_radius: float = NEST_RADIUS_M, field: str = "world.targets") -> None:
+def check_targets(targets: np.ndarray, nest_radius: float, field: str = "world.targets") -> None:
     """Targets ``(T, 2)`` m must lie outside the nest disc of ``nest_radius`` m.
 
     (The arena bound is checked by :class:`~swarmforage.config.WorldConfig` itself.)
@@ -56,7 +53,7 @@ def check_targets(targets: np.ndarray, nest_radius: float = NEST_RADIUS_M, field
                             f"{inside.size} target(s) are inside it")
 
 
-def check_starts(starts: np.ndarray, arena_side: float, robot_radius: float, nest_radius: float = NEST_RADIUS_M,
+def check_starts(starts: np.ndarray, arena_side: float, robot_radius: float, nest_radius: float,
                  field: str = "world.starts", remedy: str = "") -> None:
     """Start poses ``(n, ≥2)`` (x, y in m) must be inside the arena clear of the walls, clear of
     the nest and not overlapping each other (rules in the module docstring).

@@ -10,13 +10,11 @@ from typing import Any
 import numpy as np
 
 from .config import SimConfig
+from .modes import SIGNAL_NAMES, STATE_NAMES
 
 __all__ = ["RunResult", "STATE_NAMES", "SIGNAL_NAMES"]
 
-#: Columns of ``RunResult.time_in_state`` (and the state codes 0..4 of a recording).
-STATE_NAMES = ("searching", "acquiring", "homing", "avoiding", "picking", "parked")
-#: Columns of ``RunResult.broadcast_time``; recordings code silence 0, repulsion 1, attraction 2.
-SIGNAL_NAMES = ("repulsion", "attraction")
+# STATE_NAMES (columns of time_in_state) and SIGNAL_NAMES (columns of broadcast_time) live in .modes.
 
 
 @dataclass(frozen=True, eq=False)
@@ -24,8 +22,11 @@ class RunResult:
     """Outcome of ``simulate(config, seed)``.
 
     Times are simulated seconds. ``pick_times[k]`` is when target ``k`` was grabbed (NaN if
-    never); ``t_90`` is the time of the ``ceil(0.9·T)``-th pick (``None`` if the run ended
-    before it, which is then ``censored``).
+    never); ``t_90`` is the run's time metric, the time of the stopping pick — the
+    ``ceil(stop_fraction·T)``-th, so the ``ceil(0.9·T)``-th for the study's 0.9 — (``None``
+    if the run ended before it, which is then ``censored``); :attr:`time_metric` names it
+    (``t_90``, or e.g. ``t_50`` for ``stop_fraction = 0.5``). The field keeps its name so
+    that every stored result and table reads the same; a finished run always has it.
     """
 
     t_90: float | None
@@ -44,6 +45,34 @@ class RunResult:
     config: SimConfig
     version: str
     recording: Any = field(default=None, repr=False)  # swarmforage.recording.Recording or None
+
+    @property
+    def time_metric(self) -> str:
+        """Name of what :attr:`t_90` holds: ``t_90`` for ``stop_fraction = 0.9``, else e.g. ``t_50``."""
+        return self.config.run.metric_name
+
+    @property
+    def state_time(self) -> dict[str, np.ndarray]:
+        """:attr:`time_in_state` labelled: ``{"searching": (n,) s, "acquiring": …, …}`` by :data:`STATE_NAMES`."""
+        return {name: self.time_in_state[:, k] for k, name in enumerate(STATE_NAMES)}
+
+    @property
+    def signal_time(self) -> dict[str, np.ndarray]:
+        """:attr:`broadcast_time` labelled: ``{"repulsion": (n,) s, "attraction": (n,) s}``."""
+        return {name: self.broadcast_time[:, k] for k, name in enumerate(SIGNAL_NAMES)}
+
+    def to_row(self) -> dict[str, Any]:
+        """One flat row (metrics, per-robot means, ``section.field`` config columns), as in
+        :func:`swarmforage.sweep` DataFrames (:func:`swarmforage.batch.result_row`)."""
+        from .batch import result_row
+
+        return result_row(self.to_dict())
+
+    def __repr__(self) -> str:
+        t = "None" if self.t_90 is None else f"{self.t_90:g}"
+        return (f"RunResult({self.time_metric}={t} s, censored={self.censored}, picked={self.picked}/"
+                f"{len(self.pick_times)}, delivered={self.delivered}, t_end={self.t_end:g} s, steps={self.steps}, "
+                f"seed={self.seed}, {self.config.world.name}, {self.config.label}, n={len(self.robot_distance)})")
 
     def time_to_pick(self, count: int) -> float | None:
         """Time (s) of the ``count``-th pick, or ``None`` if fewer were picked."""

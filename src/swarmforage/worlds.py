@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .geometry import NEST_RADIUS_M, check_starts, check_targets
+from .geometry import check_starts, check_targets
 
 __all__ = [
     "Distribution",
@@ -238,10 +238,10 @@ def _check_world_cached(world, n_robots: int, radius: float) -> None:
                               f"do not follow {world.name}'s rule ({spec.distribution.n_targets} targets in its boxes); "
                               "set world.name = custom for another layout")
     if world.targets is not None:
-        check_targets(np.asarray(world.targets, dtype=np.float64), NEST_RADIUS_M)
+        check_targets(np.asarray(world.targets, dtype=np.float64), world.nest_radius)
     if world.starts is not None:
-        check_starts(np.asarray(world.starts, dtype=np.float64), world.arena_side, radius, NEST_RADIUS_M)
+        check_starts(np.asarray(world.starts, dtype=np.float64), world.arena_side, radius, world.nest_radius)
     else:
-        check_starts(ring_formation(n_robots), world.arena_side, radius, NEST_RADIUS_M,
+        check_starts(ring_formation(n_robots), world.arena_side, radius, world.nest_radius,
                      field=f"ring formation (swarm.n_robots = {n_robots}, swarm.radius = {radius:g}) pose",
                      remedy="use fewer or smaller robots, a larger arena, or explicit world.starts")

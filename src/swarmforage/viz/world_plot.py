@@ -20,10 +20,9 @@ from ..recording import check_writable
 from ..worlds import WORLDS, resolve_starts, resolve_targets
 from .scene import NEST_COLOUR, STATE_COLOURS, TARGET_COLOUR, draw_arena, draw_robots, draw_targets, make_axes
 
-__all__ = ["plot_world", "save_world", "world_config", "NEST_RADIUS", "IMAGE_FORMATS"]
+__all__ = ["plot_world", "save_world", "world_config", "IMAGE_FORMATS"]
 
 #: m, the nest disc of SPEC §1 (the world config does not carry it).
-NEST_RADIUS = 0.45
 #: File suffixes :func:`save_world` writes.
 IMAGE_FORMATS = (".png", ".svg", ".pdf")
 
@@ -69,7 +68,7 @@ def plot_world(world: WorldConfig | SimConfig | str, n_robots: int = 36, ax: Axe
     starts = resolve_starts(wc, int(n_robots))
     if ax is None:
         ax = _world_axes(800)
-    draw_arena(ax, wc.arena_side, NEST_RADIUS, axis=True)
+    draw_arena(ax, wc.arena_side, wc.nest_radius, axis=True)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     draw_targets(ax, targets)
@@ -77,17 +76,17 @@ def plot_world(world: WorldConfig | SimConfig | str, n_robots: int = 36, ax: Axe
     if title:
         ax.set_title(f"{wc.name}: {len(targets)} targets, {len(starts)} robots, {wc.arena_side:g} m arena")
     if zoom:
-        _nest_inset(ax, starts, robot_radius, wc.arena_side)
-        _world_legend(ax)
+        _nest_inset(ax, starts, robot_radius, wc.arena_side, wc.nest_radius)
+        _world_legend(ax, wc.nest_radius)
     return ax
 
 
-def _world_legend(ax: Axes):
+def _world_legend(ax: Axes, nest_radius: float):
     """Key to the picture, under the inset."""
     handles = [Line2D([], [], ls="", marker="o", ms=3, mfc=TARGET_COLOUR, mec="none", label="target"),
                Line2D([], [], ls="", marker="o", ms=8, mfc=STATE_COLOURS["searching"], mec="none",
                       label="robot (tick = heading)"),
-               Line2D([], [], ls="", marker="o", ms=8, mfc=NEST_COLOUR, mec="none", label=f"nest (r = {NEST_RADIUS} m)")]
+               Line2D([], [], ls="", marker="o", ms=8, mfc=NEST_COLOUR, mec="none", label=f"nest (r = {nest_radius:g} m)")]
     return ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.06, 0.38), frameon=False, fontsize=10)
 
 
@@ -96,12 +95,12 @@ def _world_axes(height_px: int) -> Axes:
     return make_axes(int(round(height_px * 1.4)), frame=(0.06, 0.07, 0.86 / 1.4, 0.86), height_px=height_px)
 
 
-def _nest_inset(ax: Axes, starts: np.ndarray, robot_radius: float, arena_side: float) -> Axes:
+def _nest_inset(ax: Axes, starts: np.ndarray, robot_radius: float, arena_side: float, nest_radius: float) -> Axes:
     """Child axes right of the arena (outside it, so no target is hidden) showing the nest and formation to scale."""
     reach = float(np.max(np.hypot(starts[:, 0], starts[:, 1]))) + 2.0 * robot_radius
     half = max(1.5, reach * 1.15)
     inset = ax.inset_axes((1.06, 0.45, 0.42, 0.42))
-    draw_arena(inset, arena_side, NEST_RADIUS)
+    draw_arena(inset, arena_side, nest_radius)
     inset.set_xlim(-half, half)
     inset.set_ylim(-half, half)
     inset.set_axis_on()
