@@ -35,19 +35,20 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _ledger(path):
-    """All ``runs`` rows but ``finished_at``; the code version belongs to the checkout, not to the sweep."""
+    """All runs (version-1 columns, rebuilt by the store) but ``finished_at``; the code version belongs to the checkout."""
     con = sqlite3.connect(path)
     assert con.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
-    rows = con.execute("SELECT run_key, experiment, labels_json, rep, config_key, config_json, seed, t_90, t_end, "
-                       "censored, result_json FROM runs ORDER BY run_key").fetchall()
     n, distinct = con.execute("SELECT COUNT(*), COUNT(DISTINCT run_key) FROM runs").fetchone()
     con.close()
     assert n == distinct
+    columns = ("run_key", "experiment", "labels_json", "rep", "config_key", "config_json", "seed", "t_90", "t_end",
+               "censored")
     out = []
-    for row in rows:
-        result = json.loads(row[-1])
-        result.pop("version")
-        out.append(row[:-1] + (result,))
+    with open_store(path, readonly=True) as st:
+        for row in st.rows():
+            result = json.loads(row["result_json"])
+            result.pop("version")
+            out.append(tuple(row[c] for c in columns) + (result,))
     return out
 
 

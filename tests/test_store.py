@@ -27,11 +27,14 @@ def test_new_store_has_schema_ids_and_wal(tmp_path):
     assert con.execute("PRAGMA application_id").fetchone()[0] == APPLICATION_ID
     assert con.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION
     assert con.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
-    cols = [r[1] for r in con.execute("PRAGMA table_info(runs)")]
-    assert cols == list(RUN_COLUMNS)
-    pk = [r[1] for r in con.execute("PRAGMA table_info(runs)") if r[5]]
-    assert pk == ["run_key"]
+    tables = {name for (name,) in con.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+    assert tables == {"meta", "configs", "points", "layouts", "runs"}
+    pk = [r[1] for r in con.execute("PRAGMA table_info(configs)") if r[5]]
+    assert pk == ["config_key"]
     con.close()
+    with open_store(path) as st:  # rows come back with version 1's columns
+        st.add([new_run(1)])
+        assert tuple(next(st.rows())) == RUN_COLUMNS
 
 
 def test_insert_or_ignore_never_duplicates(tmp_path):

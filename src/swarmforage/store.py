@@ -4,77 +4,108 @@ Only the coordinating process writes, in batched transactions (``INSERT OR IGNOR
 run is stored at most once whatever happens). The file is in WAL mode with
 ``synchronous=NORMAL``: a committed batch survives ``kill -9`` of the coordinator, a batch in
 progress is rolled back, so a crash loses at most the runs not yet committed and never
-corrupts or duplicates anything.
+corrupts or duplicates anything. A writer holds an exclusive ``flock`` on the file for as long
+as it is open, so a second writer is refused at once (one line) instead of computing runs the
+first one is already computing.
 
-Schema (version :data:`SCHEMA_VERSION`; ``PRAGMA application_id`` = :data:`APPLICATION_ID`,
-``PRAGMA user_version`` = :data:`SCHEMA_VERSION`)::
+Schema version 2 (``PRAGMA application_id`` = :data:`APPLICATION_ID`, ``PRAGMA user_version``
+= :data:`SCHEMA_VERSION`) stores what repeats once and results packed
+(:mod:`swarmforage.result_packing`), about 1.3 KB a simulation run instead of 9 KB::
 
-    runs(run_key TEXT PRIMARY KEY,   -- sha256 of {"config": <config>, "seed": <seed>}
-         experiment TEXT,            -- namespace of the seeds (e.g. "foraging")
-         labels_json TEXT,           -- the run's grid coordinates, e.g. {"algorithm":"rw","world":"One50m"}
-         rep INTEGER,                -- repetition index, 0-based
-         config_key TEXT,            -- sha256 of config_json
-         config_json TEXT,           -- the full resolved configuration, canonical JSON
-         seed INTEGER,               -- < 2**63, from (experiment, config_key, rep)
-         t_90 REAL,                  -- s; NULL when censored (or not a foraging run)
-         t_end REAL,                 -- s; simulated time at the end of the run (the limit if censored)
-         censored INTEGER,           -- 1 when the run hit its time limit before t_90
-         result_json TEXT,           -- the run function's output (RunResult.to_json())
-         code_version TEXT,          -- version that produced the result
-         finished_at TEXT)           -- UTC ISO-8601 time the coordinator stored it
-    meta(key TEXT PRIMARY KEY, value TEXT)   -- app, schema_version, created_at, created_by
+    configs(config_key TEXT PRIMARY KEY,      -- sha256 of config_json
+            config_json TEXT)                 -- the full resolved configuration, canonical JSON
+    points(point INTEGER PRIMARY KEY,         -- one grid point of one experiment namespace
+           experiment TEXT,                   -- namespace of the seeds (e.g. "foraging")
+           config_key TEXT,                   -- -> configs
+           labels_json TEXT)                  -- grid coordinates, e.g. {"algorithm":"rw","world":"One50m"}
+    layouts(layout INTEGER PRIMARY KEY, layout_json TEXT)  -- shapes of packed results
+    runs(run_key,                             -- sha256 of {"config": <config>, "seed": <seed>}: 32-byte BLOB
+                                              --   (TEXT if it is not 64 lower-case hex digits)
+         point INTEGER,                       -- -> points
+         rep INTEGER,                         -- repetition index, 0-based
+         seed INTEGER,                        -- < 2**63, from (experiment, config_key, rep)
+         t_90 REAL,                           -- s; NULL when censored (or not a foraging run)
+         t_end REAL,                          -- s; simulated time at the end of the run (the limit if censored)
+         censored INTEGER,                    -- 1 when the run hit its time limit before t_90
+         code_version TEXT,                   -- version that produced the result
+         finished_at,                         -- INTEGER ms since 1970 UTC (TEXT if converted text does not fit)
+         layout INTEGER,                      -- -> layouts; NULL: result is zlib-compressed JSON text
+         result BLOB)                         -- packed result (see result_packing)
+    meta(key TEXT PRIMARY KEY, value TEXT)    -- app, schema_version, created_at, created_by[, converted_from]
+
+:data:`RUN_COLUMNS` are the columns of a run as :meth:`Store.rows` and :func:`export_runs` give
+them (version 1's table, rebuilt exactly). A version-1 ledger (swarmforage before schema 2)
+opens read-only as it is, and :func:`convert_ledger` (``swarmforage ledger convert OLD NEW``)
+copies it into version 2, checking every row comes back identical.
 
 A file that is not such a store, or has another schema version, raises
 :class:`~swarmforage.config.ConfigError` and is left untouched: it is inspected read-only
-before anything is written.
+before anything is written. A ledger in a folder that cannot be written (so SQLite cannot
+create its ``-wal``/``-shm`` files) is read as an immutable file; a ledger that cannot be
+written is refused by a writable :func:`open_store` before anything else happens.
 """
 
 from __future__ import annotations
 
 import datetime as _dt
+import fcntl
 import json
+import os
+import re
 import sqlite3
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Iterator
 
 from .config import ConfigError
+from .result_packing import compress_text, decompress_text, pack, unpack
 
-__all__ = ["APPLICATION_ID", "SCHEMA_VERSION", "RUN_COLUMNS", "EXPORT_FORMATS", "StoredRun", "NewRun", "Store",
-           "open_store", "export_runs"]
+__all__ = ["APPLICATION_ID", "SCHEMA_VERSION", "READABLE_VERSIONS", "RUN_COLUMNS", "EXPORT_FORMATS", "StoredRun",
+           "NewRun", "Store", "open_store", "export_runs", "convert_ledger"]
 
 #: ``PRAGMA application_id`` of a swarmforage store: the ASCII bytes "SWFR".
 APPLICATION_ID = 0x53574652
-#: ``PRAGMA user_version``: bumped whenever the schema changes incompatibly.
-SCHEMA_VERSION = 1
+#: ``PRAGMA user_version`` of the ledgers this version writes.
+SCHEMA_VERSION = 2
+#: Schema versions :func:`open_store` reads (1 read-only; convert it to write).
+READABLE_VERSIONS = (1, 2)
 
-#: Columns of ``runs`` in order.
+#: Columns of a run as rows and exports give them.
 RUN_COLUMNS = ("run_key", "experiment", "labels_json", "rep", "config_key", "config_json", "seed",
                "t_90", "t_end", "censored", "result_json", "code_version", "finished_at")
 
 _SCHEMA = """
 CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
-CREATE TABLE runs (
-    run_key TEXT PRIMARY KEY,
+CREATE TABLE configs (config_key TEXT PRIMARY KEY, config_json TEXT NOT NULL);
+CREATE TABLE points (
+    point INTEGER PRIMARY KEY,
     experiment TEXT NOT NULL,
+    config_key TEXT NOT NULL REFERENCES configs (config_key),
     labels_json TEXT NOT NULL,
+    UNIQUE (experiment, config_key, labels_json)
+);
+CREATE TABLE layouts (layout INTEGER PRIMARY KEY, layout_json TEXT NOT NULL UNIQUE);
+CREATE TABLE runs (
+    run_key NOT NULL UNIQUE,
+    point INTEGER NOT NULL REFERENCES points (point),
     rep INTEGER NOT NULL,
-    config_key TEXT NOT NULL,
-    config_json TEXT NOT NULL,
     seed INTEGER NOT NULL,
     t_90 REAL,
     t_end REAL,
     censored INTEGER NOT NULL,
-    result_json TEXT NOT NULL,
     code_version TEXT NOT NULL,
-    finished_at TEXT NOT NULL
+    finished_at NOT NULL,
+    layout INTEGER REFERENCES layouts (layout),
+    result BLOB NOT NULL
 );
-CREATE INDEX runs_experiment ON runs (experiment);
+CREATE INDEX runs_point ON runs (point);
 """
 
 _SQLITE_MAGIC = b"SQLite format 3\x00"
 #: File formats of :func:`export_runs`.
 EXPORT_FORMATS = ("parquet", "csv")
+_HEX_KEY = re.compile(r"^[0-9a-f]{64}$")
+_EPOCH = _dt.datetime(1970, 1, 1, tzinfo=_dt.timezone.utc)
 
 
 @dataclass(frozen=True)
@@ -97,7 +128,7 @@ class NewRun:
 
 @dataclass(frozen=True)
 class StoredRun:
-    """One row of ``runs`` as tables read it (``result`` only when asked for)."""
+    """One stored run as tables read it (``result`` only when asked for; ``labels`` is shared, do not change it)."""
 
     run_key: str
     experiment: str
@@ -116,22 +147,84 @@ class StoredRun:
         return self.t_end if self.censored else self.t_90
 
 
+# --------------------------------------------------------------------------- column codecs
+def _key_in(key: str) -> str | bytes:
+    """A sha256 hex key as its 32 bytes (half the space, and half the index); other keys as text."""
+    return bytes.fromhex(key) if _HEX_KEY.match(key) else key
+
+
+def _key_out(value: str | bytes) -> str:
+    return value.hex() if isinstance(value, bytes) else value
+
+
 def _utc_now() -> str:
     return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="milliseconds")
 
 
-def _inspect(path: Path) -> None:
-    """Raise :class:`ConfigError` unless ``path`` is absent, empty or a compatible store; never writes."""
+def _time_in(text: str) -> int | str:
+    """ISO-8601 UTC time with milliseconds as integer ms since 1970; other text kept as it is."""
+    try:
+        t = _dt.datetime.fromisoformat(text)
+    except ValueError:
+        return text
+    if t.tzinfo is None:
+        return text
+    ms = round((t - _EPOCH).total_seconds() * 1000)
+    return ms if _time_out(ms) == text else text
+
+
+def _time_out(value: int | str) -> str:
+    if isinstance(value, str):
+        return value
+    return (_EPOCH + _dt.timedelta(milliseconds=value)).isoformat(timespec="milliseconds")
+
+
+def _step_of(config: Any) -> float | None:
+    run = config.get("run") if isinstance(config, dict) else None
+    dt = run.get("dt") if isinstance(run, dict) else None
+    return float(dt) if isinstance(dt, float) and dt > 0 else None
+
+
+# --------------------------------------------------------------------------- opening
+def _uri(path: Path, immutable: bool) -> str:
+    return f"{path.resolve().as_uri()}?{'immutable=1' if immutable else 'mode=ro'}"
+
+
+def _connect_readonly(path: Path) -> sqlite3.Connection:
+    """A read-only connection; an immutable one when SQLite cannot create the WAL index (read-only folder)."""
+    con = sqlite3.connect(_uri(path, False), uri=True)
+    try:
+        con.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()
+        return con
+    except sqlite3.OperationalError as exc:
+        con.close()
+        wal = Path(f"{path}-wal")
+        if wal.exists() and wal.stat().st_size > 0:
+            raise ConfigError("--store", str(path),
+                              f"cannot be read here ({exc}): it has unmerged writes in {wal.name} and its folder "
+                              "is read-only; copy the ledger with its -wal file to a writable folder") from None
+    # nothing is in a WAL file, so the database file alone is the whole ledger: read it as immutable
+    return sqlite3.connect(_uri(path, True), uri=True)
+
+
+def _inspect(path: Path) -> int | None:
+    """The schema version of the store at ``path`` (``None`` if absent or empty); never writes.
+
+    Raises :class:`ConfigError` unless it is absent, empty or a store this version reads.
+    """
     if not path.exists() or path.stat().st_size == 0:
-        return
+        return None
     if path.is_dir():
         raise ConfigError("--store", str(path), "is a directory; must be a swarmforage store file")
-    with path.open("rb") as fh:
-        head = fh.read(len(_SQLITE_MAGIC))
+    try:
+        with path.open("rb") as fh:
+            head = fh.read(len(_SQLITE_MAGIC))
+    except OSError as exc:
+        raise ConfigError("--store", str(path), f"cannot be read ({exc.strerror})") from None
     if head != _SQLITE_MAGIC:
         raise ConfigError("--store", str(path), "is not a swarmforage store (not an SQLite file); refusing to touch it")
     try:
-        con = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True)
+        con = _connect_readonly(path)
         try:
             app = con.execute("PRAGMA application_id").fetchone()[0]
             version = con.execute("PRAGMA user_version").fetchone()[0]
@@ -143,22 +236,47 @@ def _inspect(path: Path) -> None:
         raise ConfigError("--store", str(path),
                           f"is an SQLite database but not a swarmforage store (application_id {app:#x}, "
                           f"expected {APPLICATION_ID:#x}); refusing to touch it")
-    if version != SCHEMA_VERSION:
+    if version not in READABLE_VERSIONS:
         raise ConfigError("--store", str(path),
-                          f"has store schema version {version}; this swarmforage reads version {SCHEMA_VERSION}")
+                          f"has store schema version {version}; this swarmforage reads versions "
+                          f"{', '.join(map(str, READABLE_VERSIONS))}")
+    return version
+
+
+def _writer_lock(path: Path) -> int:
+    """An exclusive ``flock`` on the ledger file, held while it is open for writing (released by the kernel on exit)."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        os.close(fd)
+        raise ConfigError("--store", str(path),
+                          "is being written by another swarmforage process; wait for it to finish (its runs are "
+                          "kept) and rerun, or use another --store") from None
+    return fd
 
 
 class Store:
     """An open ledger. Use :func:`open_store`; close with :meth:`close` or ``with``."""
 
-    def __init__(self, con: sqlite3.Connection, path: Path, readonly: bool):
+    #: Schema version of the file (1: a version-1 ledger, read-only).
+    version = SCHEMA_VERSION
+
+    def __init__(self, con: sqlite3.Connection, path: Path, readonly: bool, lock_fd: int | None = None):
         self._con = con
         self.path = path
         self.readonly = readonly
+        self._lock_fd = lock_fd
+        self._points: dict[tuple[str, str, str], int] = {}
+        self._configs: dict[str, Any] = {}
+        self._layouts: dict[str, int] = {}
 
     # -- lifecycle ----------------------------------------------------------------
     def close(self) -> None:
         self._con.close()
+        if self._lock_fd is not None:
+            os.close(self._lock_fd)
+            self._lock_fd = None
 
     def __enter__(self) -> "Store":
         return self
@@ -169,94 +287,226 @@ class Store:
     # -- writing ------------------------------------------------------------------
     def add(self, runs: Iterable[NewRun]) -> int:
         """Insert a batch in one transaction; runs already present are ignored. Returns rows added."""
+        now = _utc_now()
+        return self._insert((r, now) for r in runs)
+
+    def _insert(self, runs: Iterable[tuple[NewRun, str]]) -> int:
         if self.readonly:
             raise ConfigError("--store", str(self.path), "was opened read-only")
-        now = _utc_now()
-        rows = [(r.run_key, r.experiment, r.labels_json, int(r.rep), r.config_key, r.config_json, int(r.seed),
-                 r.t_90, r.t_end, int(bool(r.censored)), r.result_json, r.code_version, now) for r in runs]
-        if not rows:
+        runs = list(runs)
+        if not runs:
             return 0
-        before = self._con.total_changes
         self._con.execute("BEGIN IMMEDIATE")  # one transaction: all of the batch or none of it
         try:
+            rows = [self._row(r, finished_at) for r, finished_at in runs]
+            inserted = self._con.total_changes
             self._con.executemany(
-                f"INSERT OR IGNORE INTO runs ({', '.join(RUN_COLUMNS)}) VALUES ({', '.join('?' * len(RUN_COLUMNS))})",
-                rows)
+                "INSERT OR IGNORE INTO runs (run_key, point, rep, seed, t_90, t_end, censored, code_version, "
+                "finished_at, layout, result) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", rows)
+            added = self._con.total_changes - inserted
         except BaseException:
             self._con.execute("ROLLBACK")
+            self._points.clear()  # ids handed out inside the rolled-back transaction are gone
+            self._layouts.clear()
             raise
         self._con.execute("COMMIT")
-        return self._con.total_changes - before
+        return added
+
+    def _row(self, r: NewRun, finished_at: str) -> tuple:
+        config = self._config(r.config_key, r.config_json)
+        point = self._point(r.experiment, r.config_key, r.labels_json)
+        context = {"t_90": r.t_90, "t_end": r.t_end, "censored": bool(r.censored), "seed": int(r.seed),
+                   "version": r.code_version, "config": config}
+        packed = pack(r.result_json, context, _step_of(config))
+        if packed is None:
+            layout, blob = None, compress_text(r.result_json)
+        else:
+            layout, blob = self._layout(packed[0]), packed[1]
+        return (_key_in(r.run_key), point, int(r.rep), int(r.seed), r.t_90, r.t_end, int(bool(r.censored)),
+                r.code_version, _time_in(finished_at), layout, blob)
+
+    def _config(self, key: str, config_json: str) -> Any:
+        if key not in self._configs:
+            self._con.execute("INSERT OR IGNORE INTO configs (config_key, config_json) VALUES (?, ?)", (key, config_json))
+            stored = self._con.execute("SELECT config_json FROM configs WHERE config_key = ?", (key,)).fetchone()[0]
+            if stored != config_json:
+                raise ConfigError("config_key", key, "is already stored with another configuration")
+            self._configs[key] = json.loads(config_json)
+        return self._configs[key]
+
+    def _point(self, experiment: str, config_key: str, labels_json: str) -> int:
+        k = (experiment, config_key, labels_json)
+        if k not in self._points:
+            self._con.execute("INSERT OR IGNORE INTO points (experiment, config_key, labels_json) VALUES (?, ?, ?)", k)
+            self._points[k] = self._con.execute(
+                "SELECT point FROM points WHERE experiment = ? AND config_key = ? AND labels_json = ?", k).fetchone()[0]
+        return self._points[k]
+
+    def _layout(self, layout_json: str) -> int:
+        if layout_json not in self._layouts:
+            self._con.execute("INSERT OR IGNORE INTO layouts (layout_json) VALUES (?)", (layout_json,))
+            self._layouts[layout_json] = self._con.execute(
+                "SELECT layout FROM layouts WHERE layout_json = ?", (layout_json,)).fetchone()[0]
+        return self._layouts[layout_json]
 
     # -- reading ------------------------------------------------------------------
+    def _where(self, experiment: str | None) -> tuple[str, tuple]:
+        return ("WHERE p.experiment = ?", (experiment,)) if experiment is not None else ("", ())
+
     def keys(self, experiment: str | None = None) -> set[str]:
         """``run_key`` of every stored run (of one experiment namespace when given)."""
-        if experiment is None:
-            cur = self._con.execute("SELECT run_key FROM runs")
-        else:
-            cur = self._con.execute("SELECT run_key FROM runs WHERE experiment = ?", (experiment,))
-        return {k for (k,) in cur}
+        where, args = self._where(experiment)
+        cur = self._con.execute(f"SELECT r.run_key FROM runs r JOIN points p USING (point) {where}", args)
+        return {_key_out(k) for (k,) in cur}
 
     def count(self, experiment: str | None = None) -> int:
-        if experiment is None:
-            return self._con.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
-        return self._con.execute("SELECT COUNT(*) FROM runs WHERE experiment = ?", (experiment,)).fetchone()[0]
+        where, args = self._where(experiment)
+        return self._con.execute(f"SELECT COUNT(*) FROM runs r JOIN points p USING (point) {where}", args).fetchone()[0]
 
     def experiments(self) -> list[str]:
-        return [e for (e,) in self._con.execute("SELECT DISTINCT experiment FROM runs ORDER BY experiment")]
+        return [e for (e,) in self._con.execute(
+            "SELECT DISTINCT experiment FROM points WHERE point IN (SELECT DISTINCT point FROM runs) ORDER BY experiment")]
+
+    def _all_layouts(self) -> dict[int, str]:
+        return dict(self._con.execute("SELECT layout, layout_json FROM layouts"))
+
+    def _result_json(self, layouts: dict[int, str], layout: int | None, blob: bytes, context: dict[str, Any]) -> str:
+        if layout is None:
+            return decompress_text(blob)
+        return unpack(layouts[layout], blob, context)
 
     def runs(self, experiment: str, with_results: bool = False) -> list[StoredRun]:
         """Every stored run of ``experiment``, ordered by ``run_key`` (independent of finishing order)."""
-        cols = "run_key, experiment, labels_json, rep, seed, config_key, t_90, t_end, censored"
+        points = {pid: (json.loads(labels), key, config) for pid, labels, key, config in self._con.execute(
+            "SELECT p.point, p.labels_json, p.config_key, c.config_json FROM points p JOIN configs c USING (config_key) "
+            "WHERE p.experiment = ?", (experiment,))}
+        cols = "run_key, point, rep, seed, t_90, t_end, censored"
         if with_results:
-            cols += ", result_json"
-        cur = self._con.execute(f"SELECT {cols} FROM runs WHERE experiment = ? ORDER BY run_key", (experiment,))
+            cols += ", code_version, layout, result"
+        layouts = self._all_layouts() if with_results else {}
+        parsed: dict[int, Any] = {}
         out = []
+        cur = self._con.execute(f"SELECT {cols} FROM runs WHERE point IN (SELECT point FROM points WHERE experiment = ?)",
+                                (experiment,))
         for row in cur:
-            out.append(StoredRun(run_key=row[0], experiment=row[1], labels=json.loads(row[2]), rep=row[3],
-                                 seed=row[4], config_key=row[5], t_90=row[6], t_end=row[7], censored=bool(row[8]),
-                                 result=json.loads(row[9]) if with_results else None))
+            labels, config_key, config_json = points[row[1]]
+            result = None
+            if with_results:
+                if row[1] not in parsed:
+                    parsed[row[1]] = json.loads(config_json)
+                context = {"t_90": row[4], "t_end": row[5], "censored": bool(row[6]), "seed": row[3],
+                           "version": row[7], "config": parsed[row[1]]}
+                result = json.loads(self._result_json(layouts, row[8], row[9], context))
+            out.append(StoredRun(_key_out(row[0]), experiment, labels, row[2], row[3], config_key, row[4], row[5],
+                                 bool(row[6]), result))
+        out.sort(key=lambda r: r.run_key)
         return out
 
     def rows(self, experiment: str | None = None) -> Iterator[dict[str, Any]]:
-        """Raw ``runs`` rows as dicts of :data:`RUN_COLUMNS` (for export), ordered by ``run_key``."""
-        where, args = ("WHERE experiment = ?", (experiment,)) if experiment else ("", ())
-        cur = self._con.execute(f"SELECT {', '.join(RUN_COLUMNS)} FROM runs {where} ORDER BY run_key", args)
-        for row in cur:
-            yield dict(zip(RUN_COLUMNS, row))
+        """Runs as dicts of :data:`RUN_COLUMNS` (for export; version 1's row exactly), ordered by ``run_key``."""
+        where, args = self._where(experiment)
+        keyed = sorted(((_key_out(k), rowid) for rowid, k in self._con.execute(
+            f"SELECT r.rowid, r.run_key FROM runs r JOIN points p USING (point) {where}", args)))
+        layouts = self._all_layouts()
+        for i in range(0, len(keyed), 500):
+            batch = keyed[i:i + 500]
+            found = {row[0]: row for row in self._con.execute(
+                "SELECT r.rowid, p.experiment, p.labels_json, r.rep, p.config_key, c.config_json, r.seed, r.t_90, "
+                "r.t_end, r.censored, r.code_version, r.finished_at, r.layout, r.result FROM runs r "
+                "JOIN points p USING (point) JOIN configs c USING (config_key) "
+                f"WHERE r.rowid IN ({', '.join('?' * len(batch))})", [rowid for _, rowid in batch])}
+            for key, rowid in batch:
+                _, exp, labels, rep, ck, cj, seed, t90, tend, cens, version, fin, layout, blob = found[rowid]
+                context = {"t_90": t90, "t_end": tend, "censored": bool(cens), "seed": seed, "version": version,
+                           "config": json.loads(cj)}
+                yield {"run_key": key, "experiment": exp, "labels_json": labels, "rep": rep, "config_key": ck,
+                       "config_json": cj, "seed": seed, "t_90": t90, "t_end": tend, "censored": cens,
+                       "result_json": self._result_json(layouts, layout, blob, context), "code_version": version,
+                       "finished_at": _time_out(fin)}
 
     def meta(self) -> dict[str, str]:
         return dict(self._con.execute("SELECT key, value FROM meta"))
 
 
+class _StoreV1(Store):
+    """A version-1 ledger (one row per run, everything as JSON text), read-only: same reading API."""
+
+    version = 1
+
+    def _insert(self, runs):
+        raise ConfigError("--store", str(self.path), "is a version-1 ledger (read-only here); convert it first: "
+                                                     "swarmforage ledger convert OLD NEW")
+
+    def keys(self, experiment: str | None = None) -> set[str]:
+        where, args = ("WHERE experiment = ?", (experiment,)) if experiment is not None else ("", ())
+        return {k for (k,) in self._con.execute(f"SELECT run_key FROM runs {where}", args)}
+
+    def count(self, experiment: str | None = None) -> int:
+        where, args = ("WHERE experiment = ?", (experiment,)) if experiment is not None else ("", ())
+        return self._con.execute(f"SELECT COUNT(*) FROM runs {where}", args).fetchone()[0]
+
+    def experiments(self) -> list[str]:
+        return [e for (e,) in self._con.execute("SELECT DISTINCT experiment FROM runs ORDER BY experiment")]
+
+    def runs(self, experiment: str, with_results: bool = False) -> list[StoredRun]:
+        cols = "run_key, experiment, labels_json, rep, seed, config_key, t_90, t_end, censored"
+        if with_results:
+            cols += ", result_json"
+        cur = self._con.execute(f"SELECT {cols} FROM runs WHERE experiment = ? ORDER BY run_key", (experiment,))
+        return [StoredRun(run_key=row[0], experiment=row[1], labels=json.loads(row[2]), rep=row[3], seed=row[4],
+                          config_key=row[5], t_90=row[6], t_end=row[7], censored=bool(row[8]),
+                          result=json.loads(row[9]) if with_results else None) for row in cur]
+
+    def rows(self, experiment: str | None = None) -> Iterator[dict[str, Any]]:
+        where, args = ("WHERE experiment = ?", (experiment,)) if experiment else ("", ())
+        for row in self._con.execute(f"SELECT {', '.join(RUN_COLUMNS)} FROM runs {where} ORDER BY run_key", args):
+            yield dict(zip(RUN_COLUMNS, row))
+
+
 def open_store(path: str | Path, readonly: bool = False) -> Store:
     """Open (or, unless ``readonly``, create) the ledger at ``path``.
+
+    Read-only opening works in a read-only folder and on version-1 ledgers. Opening for
+    writing checks first that the file and its folder can be written and that no other
+    process is writing it.
 
     Raises
     ------
     ConfigError
-        The file exists but is not a swarmforage store of this schema version (the file is
-        not modified), or ``readonly`` and the file does not exist.
+        The file exists but is not a swarmforage store of a readable schema version (the file
+        is not modified); ``readonly`` and the file does not exist; the ledger cannot be
+        written (read-only file or folder, another writer, a version-1 ledger).
     """
     from .version import code_version
 
     p = Path(path)
-    _inspect(p)
-    exists = p.exists() and p.stat().st_size > 0
+    version = _inspect(p)
     if readonly:
-        if not exists:
+        if version is None:
             raise ConfigError("--store", str(path), "does not exist (run an experiment with --store first)")
-        con = sqlite3.connect(f"{p.resolve().as_uri()}?mode=ro", uri=True)
-        return Store(con, p, readonly=True)
+        return (_StoreV1 if version == 1 else Store)(_connect_readonly(p), p, readonly=True)
+    if version == 1:
+        raise ConfigError("--store", str(path), "is a version-1 ledger: it can be read (table, plot, export) but "
+                                                "not extended; convert it first: swarmforage ledger convert "
+                                                f"{path} NEW.sqlite")
     if not p.parent.exists():
         raise ConfigError("--store", str(path), f"folder {p.parent} does not exist")
-    # autocommit mode: every transaction below is explicit
-    con = sqlite3.connect(str(p), timeout=30.0, isolation_level=None)
+    if not os.access(p.parent, os.W_OK | os.X_OK):
+        raise ConfigError("--store", str(path), f"cannot be written: folder {p.parent} is read-only")
+    if version is not None and not os.access(p, os.W_OK):
+        raise ConfigError("--store", str(path), "cannot be written: the file is read-only")
     try:
+        # autocommit mode: every transaction below is explicit
+        con = sqlite3.connect(str(p), timeout=30.0, isolation_level=None)
+    except sqlite3.OperationalError as exc:
+        raise ConfigError("--store", str(path), f"cannot be opened for writing ({exc})") from None
+    lock = None
+    try:
+        lock = _writer_lock(p)
         con.execute("PRAGMA journal_mode=WAL")
         con.execute("PRAGMA synchronous=NORMAL")
-        if not exists:
-            con.execute("BEGIN IMMEDIATE")
+        con.execute("BEGIN IMMEDIATE")  # proves it can be written now, before any run is computed
+        if version is None:
             for statement in filter(str.strip, _SCHEMA.split(";")):
                 con.execute(statement)
             con.execute(f"PRAGMA application_id = {APPLICATION_ID}")
@@ -264,15 +514,69 @@ def open_store(path: str | Path, readonly: bool = False) -> Store:
             con.executemany("INSERT INTO meta (key, value) VALUES (?, ?)",
                             [("app", "swarmforage"), ("schema_version", str(SCHEMA_VERSION)),
                              ("created_at", _utc_now()), ("created_by", code_version())])
-            con.execute("COMMIT")
+        con.execute("COMMIT")
+    except sqlite3.OperationalError as exc:
+        con.close()
+        if lock is not None:
+            os.close(lock)
+        raise ConfigError("--store", str(path), f"cannot be written ({exc})") from None
     except BaseException:
         con.close()
+        if lock is not None:
+            os.close(lock)
         raise
-    return Store(con, p, readonly=False)
+    return Store(con, p, readonly=False, lock_fd=lock)
+
+
+def convert_ledger(source: str | Path, target: str | Path, batch: int = 2000,
+                   progress=None) -> int:
+    """Copy every run of the ledger ``source`` (version 1 or 2) into a new version-2 ledger ``target``.
+
+    Nothing is lost: afterwards every row of ``target`` (:meth:`Store.rows`, which rebuilds
+    version 1's columns, result JSON included) is compared with ``source``'s, and a difference
+    removes ``target`` and raises. ``meta`` keeps ``created_at`` / ``created_by`` and adds
+    ``converted_from`` and ``converted_at``. Returns the number of runs. ``progress(done, total)``
+    is called after each batch.
+    """
+    src_path, dst_path = Path(source), Path(target)
+    if dst_path.exists():
+        raise ConfigError("NEW", str(target), "already exists; convert into a new file")
+    if src_path.resolve() == dst_path.resolve():
+        raise ConfigError("NEW", str(target), "must differ from OLD")
+    with open_store(src_path, readonly=True) as src:
+        total = src.count()
+        meta = src.meta()
+        try:
+            with open_store(dst_path) as dst:
+                dst._con.executemany("INSERT OR REPLACE INTO meta (key, value) VALUES (?, ?)",
+                                     [(k, meta[k]) for k in ("created_at", "created_by") if k in meta] +
+                                     [("converted_from", f"{src_path.name} (schema {src.version})"),
+                                      ("converted_at", _utc_now())])
+                done = 0
+                pending: list[tuple[NewRun, str]] = []
+                for row in src.rows():
+                    pending.append((NewRun(**{k: row[k] for k in NewRun.__dataclass_fields__}), row["finished_at"]))
+                    if len(pending) >= batch:
+                        done += dst._insert(pending)
+                        pending.clear()
+                        if progress:
+                            progress(done, total)
+                done += dst._insert(pending)
+                if progress:
+                    progress(done, total)
+                mismatch = next((a["run_key"] for a, b in zip(src.rows(), dst.rows()) if a != b), None)
+                if done != total or dst.count() != total or mismatch is not None:
+                    raise ConfigError("OLD", str(source), f"did not convert identically (run {mismatch}, "
+                                                          f"{done} of {total} runs); nothing was written")
+        except BaseException:
+            for suffix in ("", "-wal", "-shm"):
+                Path(f"{dst_path}{suffix}").unlink(missing_ok=True)
+            raise
+    return total
 
 
 def export_runs(store: Store, path: str | Path, fmt: str = "parquet", experiment: str | None = None) -> int:
-    """Write the ``runs`` rows (all, or one experiment's) to Parquet or CSV; returns the row count.
+    """Write the runs (all, or one experiment's) to Parquet or CSV; returns the row count.
 
     Columns: :data:`RUN_COLUMNS`, then one ``label_<name>`` column per label name found
     (null where a run lacks that label), ordered by ``run_key``.

@@ -165,6 +165,19 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_ledger_convert(args: argparse.Namespace) -> int:
+    from ..store import convert_ledger
+
+    def progress(done: int, total: int) -> None:
+        print(f"ledger convert: {done}/{total} runs", file=sys.stderr)
+
+    n = convert_ledger(args.old, args.new, progress=progress)
+    old, new = Path(args.old).stat().st_size, Path(args.new).stat().st_size
+    print(f"converted {n} runs: {args.old} ({old / 1e6:.1f} MB) -> {args.new} ({new / 1e6:.1f} MB), every row "
+          "checked identical", file=sys.stderr)
+    return 0
+
+
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from ..experiments.registry import names
     from ..experiments.reproduce import reproduce
@@ -241,6 +254,16 @@ def register(subparsers) -> None:
     p.add_argument("--out", required=True)
     p.add_argument("--experiment", default=None, help="only this experiment's runs (its store namespace)")
     p.set_defaults(handler=_cmd_export)
+
+    p = subparsers.add_parser("ledger", help="ledger maintenance: convert an older ledger to the current schema")
+    sub = p.add_subparsers(dest="ledger_command", metavar="ACTION")
+    sub.required = True
+    c = sub.add_parser("convert", help="copy a ledger (schema 1 or 2) into a new schema-2 file, checking every row",
+                       description="Copies every run of OLD into the new file NEW (which must not exist) in the "
+                                   "current compact schema, then checks every row reads back identical.")
+    c.add_argument("old", metavar="OLD")
+    c.add_argument("new", metavar="NEW")
+    c.set_defaults(handler=_cmd_ledger_convert)
 
     p = subparsers.add_parser("reproduce", help="run every experiment, write figures, tables and a report")
     p.add_argument("--out", required=True, help="output folder")
