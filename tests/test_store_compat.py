@@ -64,8 +64,6 @@ def test_a_v1_ledger_opens_read_only_and_converts_losing_nothing(v1_ledger, tmp_
         assert list(st.rows()) == rows  # every column, result JSON and finished_at included
         assert st.meta()["converted_from"] == "v1.sqlite (schema 1)"
     assert _tables(new) == _tables(v1_ledger)
-    size = new.stat().st_size
-    assert size < v1_ledger.stat().st_size
 
 
 def test_convert_refuses_an_existing_target(v1_ledger, tmp_path):

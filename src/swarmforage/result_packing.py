@@ -6,7 +6,8 @@ numbers that JSON spells out digit by digit. :func:`pack` splits it into
 
 - the **layout**: the object's shape with every leaf replaced by where its value comes from
   (``"=t_90"`` … a ledger column of the same run, ``"=config"`` the run's configuration,
-  ``"v"`` the next scalar of the payload, ``"a"`` the next array of the payload), plus the
+  ``"v"`` the next scalar of the payload, ``"a"`` the next array of the payload, ``"r"`` the
+  run's duration minus its siblings, ``"#other:n"`` the counts of ``other``'s values), plus the
   time step ``step`` (s) used for times; many runs share one layout, the ledger stores each
   distinct layout once;
 - the **payload**: zlib of a short JSON header (the scalars and each array's encoding) and
@@ -137,13 +138,39 @@ def _rest_key(node: dict, step: float | None, total: Any) -> str | None:
     return max(counts, key=lambda key: (int(counts[key].sum()), key))
 
 
+def _counts_of(node: dict) -> dict[str, str]:
+    """``{key: other}`` where the integer list ``node[key]`` counts the values of ``node[other]``.
+
+    ``robot_picks[i]`` (targets robot ``i`` grabbed) is the number of ``picked_by`` entries
+    equal to ``i``; storing it costs the mark ``"#picked_by"`` in the layout.
+    """
+    ints = {k: v for k, v in node.items() if isinstance(v, list) and v
+            and all(isinstance(x, int) and not isinstance(x, bool) for x in v)}
+    out = {}
+    for key, counts in ints.items():
+        for other, values in ints.items():
+            if other == key or other in out:
+                continue
+            a = np.asarray(values, dtype=np.int64)
+            a = a[a >= 0]
+            if a.size and a.max() >= len(counts):
+                continue
+            if np.bincount(a, minlength=len(counts)).tolist() == counts:
+                out[key] = other
+                break
+    return out
+
+
 def _split(node: Any, step: float | None, scalars: list, arrays: list, top: bool, context: Mapping[str, Any]):
     if isinstance(node, dict):
         rest = _rest_key(node, step, context.get("t_end"))
+        counted = _counts_of(node) if top else {}
         out = {}
         for key, value in node.items():
             if top and key in context and _same(value, context[key]):
                 out[key] = "=" + key
+            elif key in counted:
+                out[key] = f"#{counted[key]}:{len(value)}"
             elif key == rest:
                 out[key] = "r"
             else:
@@ -164,8 +191,13 @@ def _same(a: Any, b: Any) -> bool:
 
 def _join(node: Any, scalars: list, arrays: list, context: Mapping[str, Any], step: float | None):
     if isinstance(node, dict):
-        out = {k: _join(v, scalars, arrays, context, step) for k, v in node.items() if v != "r"}
+        out = {k: _join(v, scalars, arrays, context, step) for k, v in node.items()
+               if v != "r" and not (isinstance(v, str) and v.startswith("#"))}
         for k, v in node.items():
+            if isinstance(v, str) and v.startswith("#"):
+                other, length = v[1:].rsplit(":", 1)
+                a = np.asarray(out[other], dtype=np.int64)
+                out[k] = np.bincount(a[a >= 0], minlength=int(length)).tolist()
             if v == "r":
                 k_total = int(np.rint(context["t_end"] / step))
                 used = sum(np.rint(np.array(a, dtype=float) / step).astype(np.int64) for a in out.values())

@@ -49,6 +49,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import fcntl
+import hashlib
 import json
 import os
 import re
@@ -86,7 +87,7 @@ CREATE TABLE points (
 );
 CREATE TABLE layouts (layout INTEGER PRIMARY KEY, layout_json TEXT NOT NULL UNIQUE);
 CREATE TABLE runs (
-    run_key NOT NULL UNIQUE,
+    run_key BLOB,
     point INTEGER NOT NULL REFERENCES points (point),
     rep INTEGER NOT NULL,
     seed INTEGER NOT NULL,
@@ -96,11 +97,13 @@ CREATE TABLE runs (
     code_version TEXT NOT NULL,
     finished_at NOT NULL,
     layout INTEGER REFERENCES layouts (layout),
-    result BLOB NOT NULL
+    result BLOB NOT NULL,
+    UNIQUE (point, rep, seed)
 );
-CREATE INDEX runs_point ON runs (point);
 """
 
+#: Page size (bytes) of new ledgers.
+PAGE_SIZE = 32768
 _SQLITE_MAGIC = b"SQLite format 3\x00"
 #: File formats of :func:`export_runs`.
 EXPORT_FORMATS = ("parquet", "csv")
@@ -148,13 +151,30 @@ class StoredRun:
 
 
 # --------------------------------------------------------------------------- column codecs
-def _key_in(key: str) -> str | bytes:
-    """A sha256 hex key as its 32 bytes (half the space, and half the index); other keys as text."""
+def _standard_key(config_json: str, seed: int) -> str:
+    """The run key every experiment gives a run: sha256 of ``{"config":<config>,"seed":<seed>}`` (see experiments.base)."""
+    return hashlib.sha256(('{"config":' + config_json + ',"seed":' + str(int(seed)) + "}").encode()).hexdigest()
+
+
+def _key_in(key: str, config_json: str, seed: int) -> str | bytes | None:
+    """``NULL`` for the standard key (it is recomputed on reading); else its 32 bytes if hex, else the text."""
+    if key == _standard_key(config_json, seed):
+        return None
     return bytes.fromhex(key) if _HEX_KEY.match(key) else key
 
 
-def _key_out(value: str | bytes) -> str:
-    return value.hex() if isinstance(value, bytes) else value
+class _Keys:
+    """Rebuilds run keys of one configuration fast (the hash of the common prefix is computed once)."""
+
+    def __init__(self, config_json: str):
+        self._prefix = hashlib.sha256(('{"config":' + config_json + ',"seed":').encode())
+
+    def __call__(self, stored: str | bytes | None, seed: int) -> str:
+        if stored is None:
+            h = self._prefix.copy()
+            h.update((str(int(seed)) + "}").encode())
+            return h.hexdigest()
+        return stored.hex() if isinstance(stored, bytes) else stored
 
 
 def _utc_now() -> str:
@@ -322,7 +342,7 @@ class Store:
             layout, blob = None, compress_text(r.result_json)
         else:
             layout, blob = self._layout(packed[0]), packed[1]
-        return (_key_in(r.run_key), point, int(r.rep), int(r.seed), r.t_90, r.t_end, int(bool(r.censored)),
+        return (_key_in(r.run_key, r.config_json, r.seed), point, int(r.rep), int(r.seed), r.t_90, r.t_end, int(bool(r.censored)),
                 r.code_version, _time_in(finished_at), layout, blob)
 
     def _config(self, key: str, config_json: str) -> Any:
@@ -350,18 +370,29 @@ class Store:
         return self._layouts[layout_json]
 
     # -- reading ------------------------------------------------------------------
-    def _where(self, experiment: str | None) -> tuple[str, tuple]:
-        return ("WHERE p.experiment = ?", (experiment,)) if experiment is not None else ("", ())
+    def _point_rows(self, experiment: str | None) -> dict[int, tuple]:
+        """``{point: (experiment, labels_json, config_key, config_json, run-key builder)}``."""
+        where, args = ("WHERE p.experiment = ?", (experiment,)) if experiment is not None else ("", ())
+        return {pid: (exp, labels, key, config, _Keys(config)) for pid, exp, labels, key, config in self._con.execute(
+            "SELECT p.point, p.experiment, p.labels_json, p.config_key, c.config_json FROM points p "
+            f"JOIN configs c USING (config_key) {where}", args)}
+
+    def _run_rows(self, points: dict[int, tuple], columns: str, experiment: str | None):
+        if experiment is None:
+            return self._con.execute(f"SELECT {columns} FROM runs")
+        return self._con.execute(f"SELECT {columns} FROM runs WHERE point IN "
+                                 "(SELECT point FROM points WHERE experiment = ?)", (experiment,))
 
     def keys(self, experiment: str | None = None) -> set[str]:
         """``run_key`` of every stored run (of one experiment namespace when given)."""
-        where, args = self._where(experiment)
-        cur = self._con.execute(f"SELECT r.run_key FROM runs r JOIN points p USING (point) {where}", args)
-        return {_key_out(k) for (k,) in cur}
+        points = self._point_rows(experiment)
+        return {points[p][4](k, seed) for k, p, seed in self._run_rows(points, "run_key, point, seed", experiment)}
 
     def count(self, experiment: str | None = None) -> int:
-        where, args = self._where(experiment)
-        return self._con.execute(f"SELECT COUNT(*) FROM runs r JOIN points p USING (point) {where}", args).fetchone()[0]
+        if experiment is None:
+            return self._con.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+        return self._con.execute("SELECT COUNT(*) FROM runs WHERE point IN (SELECT point FROM points WHERE "
+                                 "experiment = ?)", (experiment,)).fetchone()[0]
 
     def experiments(self) -> list[str]:
         return [e for (e,) in self._con.execute(
@@ -370,26 +401,24 @@ class Store:
     def _all_layouts(self) -> dict[int, str]:
         return dict(self._con.execute("SELECT layout, layout_json FROM layouts"))
 
-    def _result_json(self, layouts: dict[int, str], layout: int | None, blob: bytes, context: dict[str, Any]) -> str:
+    @staticmethod
+    def _result_json(layouts: dict[int, str], layout: int | None, blob: bytes, context: dict[str, Any]) -> str:
         if layout is None:
             return decompress_text(blob)
         return unpack(layouts[layout], blob, context)
 
     def runs(self, experiment: str, with_results: bool = False) -> list[StoredRun]:
         """Every stored run of ``experiment``, ordered by ``run_key`` (independent of finishing order)."""
-        points = {pid: (json.loads(labels), key, config) for pid, labels, key, config in self._con.execute(
-            "SELECT p.point, p.labels_json, p.config_key, c.config_json FROM points p JOIN configs c USING (config_key) "
-            "WHERE p.experiment = ?", (experiment,))}
+        points = self._point_rows(experiment)
+        labels = {pid: json.loads(p[1]) for pid, p in points.items()}
         cols = "run_key, point, rep, seed, t_90, t_end, censored"
         if with_results:
             cols += ", code_version, layout, result"
         layouts = self._all_layouts() if with_results else {}
         parsed: dict[int, Any] = {}
         out = []
-        cur = self._con.execute(f"SELECT {cols} FROM runs WHERE point IN (SELECT point FROM points WHERE experiment = ?)",
-                                (experiment,))
-        for row in cur:
-            labels, config_key, config_json = points[row[1]]
+        for row in self._run_rows(points, cols, experiment):
+            _, _, config_key, config_json, key = points[row[1]]
             result = None
             if with_results:
                 if row[1] not in parsed:
@@ -397,28 +426,30 @@ class Store:
                 context = {"t_90": row[4], "t_end": row[5], "censored": bool(row[6]), "seed": row[3],
                            "version": row[7], "config": parsed[row[1]]}
                 result = json.loads(self._result_json(layouts, row[8], row[9], context))
-            out.append(StoredRun(_key_out(row[0]), experiment, labels, row[2], row[3], config_key, row[4], row[5],
-                                 bool(row[6]), result))
+            out.append(StoredRun(key(row[0], row[3]), experiment, labels[row[1]], row[2], row[3], config_key, row[4],
+                                 row[5], bool(row[6]), result))
         out.sort(key=lambda r: r.run_key)
         return out
 
     def rows(self, experiment: str | None = None) -> Iterator[dict[str, Any]]:
         """Runs as dicts of :data:`RUN_COLUMNS` (for export; version 1's row exactly), ordered by ``run_key``."""
-        where, args = self._where(experiment)
-        keyed = sorted(((_key_out(k), rowid) for rowid, k in self._con.execute(
-            f"SELECT r.rowid, r.run_key FROM runs r JOIN points p USING (point) {where}", args)))
+        points = self._point_rows(experiment)
+        keyed = sorted((points[p][4](k, seed), rowid)
+                       for rowid, k, p, seed in self._run_rows(points, "rowid, run_key, point, seed", experiment))
         layouts = self._all_layouts()
+        parsed: dict[int, Any] = {}
         for i in range(0, len(keyed), 500):
             batch = keyed[i:i + 500]
             found = {row[0]: row for row in self._con.execute(
-                "SELECT r.rowid, p.experiment, p.labels_json, r.rep, p.config_key, c.config_json, r.seed, r.t_90, "
-                "r.t_end, r.censored, r.code_version, r.finished_at, r.layout, r.result FROM runs r "
-                "JOIN points p USING (point) JOIN configs c USING (config_key) "
-                f"WHERE r.rowid IN ({', '.join('?' * len(batch))})", [rowid for _, rowid in batch])}
+                "SELECT rowid, point, rep, seed, t_90, t_end, censored, code_version, finished_at, layout, result "
+                f"FROM runs WHERE rowid IN ({', '.join('?' * len(batch))})", [rowid for _, rowid in batch])}
             for key, rowid in batch:
-                _, exp, labels, rep, ck, cj, seed, t90, tend, cens, version, fin, layout, blob = found[rowid]
+                _, point, rep, seed, t90, tend, cens, version, fin, layout, blob = found[rowid]
+                exp, labels, ck, cj, _ = points[point]
+                if point not in parsed:
+                    parsed[point] = json.loads(cj)
                 context = {"t_90": t90, "t_end": tend, "censored": bool(cens), "seed": seed, "version": version,
-                           "config": json.loads(cj)}
+                           "config": parsed[point]}
                 yield {"run_key": key, "experiment": exp, "labels_json": labels, "rep": rep, "config_key": ck,
                        "config_json": cj, "seed": seed, "t_90": t90, "t_end": tend, "censored": cens,
                        "result_json": self._result_json(layouts, layout, blob, context), "code_version": version,
@@ -503,6 +534,8 @@ def open_store(path: str | Path, readonly: bool = False) -> Store:
     lock = None
     try:
         lock = _writer_lock(p)
+        if version is None:  # 32 KiB pages hold 23 runs of ~1.4 KB (4 KiB pages hold two and waste 30 %)
+            con.execute(f"PRAGMA page_size = {PAGE_SIZE}")
         con.execute("PRAGMA journal_mode=WAL")
         con.execute("PRAGMA synchronous=NORMAL")
         con.execute("BEGIN IMMEDIATE")  # proves it can be written now, before any run is computed
