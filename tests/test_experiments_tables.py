@@ -145,12 +145,18 @@ def test_scalability_efficiency_and_relative_efficiency():
     assert rows[(1,)]["E_r"] == pytest.approx(1.0)
     assert rows[(4,)]["E_n"] == pytest.approx(180 / (4 * 300.0))
     assert rows[(4,)]["E_r"] == pytest.approx((180 / 1200.0) / e1)  # = 0.8333...
-    assert rows[(4,)]["E_r_low"] == pytest.approx(rows[(4,)]["E_r"])  # identical runs: zero-width CI
+    # delta method on the log scale: n = 4 has identical runs (se 0); E_1's runs 900, 1100 s give
+    # se = sd/sqrt(2) = 100 s on a mean of 1000 s, so se(ln E_r) = 0.1 and the bounds are E_r exp(-/+ z 0.1)
+    assert rows[(4,)]["E_r_low"] == pytest.approx(rows[(4,)]["E_r"] * math.exp(-1.959964 * 0.1), rel=1e-5)
+    assert rows[(4,)]["E_r_bound"] is None and rows[(9,)]["E_r_bound"] == "<="  # censored n = 9: E_r an upper bound
     assert (rows[(9,)]["censored"], rows[(9,)]["mean_t_tp"]) == (1, 300.0)  # (100 + 500) / 2
     assert rows[(9,)]["E_r"] == pytest.approx((180 / (9 * 300.0)) / e1)
     # CI of E_n from the CI of the mean t_tp through t -> tp/(n t): bounds swap
     half = T_975_1 * math.sqrt(2 * 200.0**2) / math.sqrt(2)  # n = 9: values 100, 500 -> s = 282.8
-    assert rows[(9,)]["E_r_low"] == pytest.approx((180 / (9 * (300.0 + half))) / e1)
+    assert rows[(9,)]["E_n_low"] == pytest.approx(180 / (9 * (300.0 + half)))
+    # E_r: se(ln) from both means, n = 9 (se 200 s on 300 s) and n = 1 (100 s on 1000 s)
+    rel = math.hypot(200.0 / 300.0, 100.0 / 1000.0)
+    assert rows[(9,)]["E_r_low"] == pytest.approx(rows[(9,)]["E_r"] * math.exp(-1.959964 * rel), rel=1e-5)
 
 
 def test_vision_foraging_is_normalised_by_rw_perfect_vision_at_40_hz():

@@ -65,8 +65,13 @@ class GridOptions:
     algorithms: tuple[str, ...] | None = None
     quick: bool = False
     max_time: float | None = None  # s of simulated time per run
+    profile: str = "paper"  # the §9 switches every run starts from: "paper" (the study's text) or "original" (its code)
 
     def __post_init__(self):
+        from ..config import PROFILES
+
+        if self.profile not in PROFILES:
+            raise ConfigError("--profile", self.profile, "must be one of " + ", ".join(PROFILES))
         if self.reps is not None and (isinstance(self.reps, bool) or not isinstance(self.reps, int) or self.reps < 1):
             raise ConfigError("--reps", self.reps, "must be an integer >= 1")
         if self.max_time is not None and not (self.max_time > 0):
@@ -93,6 +98,7 @@ class Resolved:
     algorithms: tuple[str, ...]
     quick: bool
     max_time: float | None  # s; None = the configuration's own limit
+    profile: str = "paper"
 
 
 @dataclass(frozen=True)
@@ -197,7 +203,8 @@ class Experiment:
                                   (q.algorithms if q else None) or self.default_algorithms)
         reps = o.reps or (q.reps if q else self.default_reps)
         max_time = o.max_time if o.max_time is not None else (q.max_time if q else None)
-        return Resolved(reps=reps, worlds=worlds, algorithms=algorithms, quick=o.quick, max_time=max_time)
+        return Resolved(reps=reps, worlds=worlds, algorithms=algorithms, quick=o.quick, max_time=max_time,
+                        profile=o.profile)
 
     def _choose(self, flag: str, given, allowed: tuple[str, ...], default: tuple[str, ...]) -> tuple[str, ...]:
         if given is None:

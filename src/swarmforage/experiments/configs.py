@@ -19,7 +19,7 @@ __all__ = ["point_config", "world_algorithm_grid"]
 
 
 def point_config(world: str, algorithm: str, max_time: float | None = None, gains: str = BEST_GAINS,
-                 base: SimConfig | None = None, **sections: dict[str, Any]) -> SimConfig:
+                 base: SimConfig | None = None, profile: str = "paper", **sections: dict[str, Any]) -> SimConfig:
     """The configuration of one grid point.
 
     Parameters
@@ -28,10 +28,11 @@ def point_config(world: str, algorithm: str, max_time: float | None = None, gain
     algorithm : an algorithm label (:func:`.algorithms.algorithm_overrides`).
     max_time : s of simulated time before a run is censored; ``None`` keeps the base's.
     gains : RepAtt gains in the study's notation (ignored by ``rw`` and ``alns``).
-    base : the configuration to start from (default: the standard scenario).
+    base : the configuration to start from (default: the standard scenario of ``profile``).
+    profile : ``"paper"`` (``SimConfig()``) or ``"original"`` (``SimConfig.from_profile("original")``).
     sections : further ``{section: {field: value}}`` changes, applied last.
     """
-    cfg = base or SimConfig()
+    cfg = base or (SimConfig() if profile == "paper" else SimConfig.from_profile(profile))
     changes: dict[str, dict[str, Any]] = {"world": {"name": world, "arena_side": WORLDS[world].arena_side}}
     for name, values in algorithm_overrides(algorithm, gains).items():
         changes.setdefault(name, {}).update(values)
@@ -44,5 +45,5 @@ def point_config(world: str, algorithm: str, max_time: float | None = None, gain
 
 def world_algorithm_grid(r: Resolved) -> list[GridPoint]:
     """World × algorithm, the standard scenario otherwise; labels ``{"world", "algorithm"}``."""
-    return [GridPoint({"world": w, "algorithm": a}, point_config(w, a, r.max_time).to_dict())
+    return [GridPoint({"world": w, "algorithm": a}, point_config(w, a, r.max_time, profile=r.profile).to_dict())
             for w in r.worlds for a in r.algorithms]

@@ -23,13 +23,12 @@ import numpy as np
 
 from ..config import format_gains
 from ..worlds import WORLDS
-from .algorithms import BEST_GAINS, RW_GAINS, display_name
+from .algorithms import RW_GAINS, display_name
 from .base import Experiment, GridPoint, QuickSettings, Resolved
-from .claims import Claim
 from .configs import point_config
-from .figures import panel_axes
+from .figures import legend_outside, mark_bounds, panel_axes, world_dots
 from .stats import rank_average
-from .tables import CENSORING_NOTE, NORM_COLUMNS, normalisation_note, TIME_COLUMNS, Part, Table, normalise, time_rows
+from .tables import CENSORING_NOTE, combine_bounds, NORM_COLUMNS, normalisation_note, TIME_COLUMNS, Part, Table, normalise, time_rows
 
 __all__ = ["EXPERIMENT", "MULTIPLIERS", "DIVISORS", "combinations", "grid", "table", "ranking", "plot"]
 
@@ -55,7 +54,7 @@ def combinations(quick: bool = False) -> list[str]:
 
 
 def grid(r: Resolved) -> list[GridPoint]:
-    return [GridPoint({"world": w, "algorithm": c, "gains": g}, point_config(w, c, r.max_time, gains=g).to_dict())
+    return [GridPoint({"world": w, "algorithm": c, "gains": g}, point_config(w, c, r.max_time, gains=g, profile=r.profile).to_dict())
             for w in r.worlds for c in r.algorithms for g in combinations(r.quick)]
 
 
@@ -65,15 +64,17 @@ def ranking(rows: list[dict], comm: str) -> list[dict]:
     for r in rows:
         if r["algorithm"] != comm:
             continue
-        c = combos.setdefault(r["gains"], {"gains": r["gains"], "score": 0.0, "worlds": 0, "_norm": []})
+        c = combos.setdefault(r["gains"], {"gains": r["gains"], "score": 0.0, "worlds": 0, "_norm": [], "_bounds": []})
         c["score"] += r["rank"]
         c["worlds"] += 1
         if math.isfinite(r["normalised"]):
             c["_norm"].append(r["normalised"])
+            c["_bounds"].append(r.get("bound"))
     out = []
     for c in combos.values():
         norm = c.pop("_norm")
         c["mean_normalised"] = float(np.mean(norm)) if norm else math.nan
+        c["bound"] = combine_bounds(c.pop("_bounds"))
         out.append(c)
     out.sort(key=lambda c: (-c["worlds"], c["score"],
                             c["mean_normalised"] if math.isfinite(c["mean_normalised"]) else math.inf, c["gains"]))
@@ -91,47 +92,33 @@ def table(runs) -> Table:
     parts = [Part("per_world", KEYS + TIME_COLUMNS + NORM_COLUMNS + ("rank",), tuple(rows),
                   "per world, comm and gains (rank 1 = fastest in that world)", text_rows=0)]
     for comm in comms:
-        parts.append(Part(f"ranking_{comm}", ("algorithm", "rank", "gains", "score", "worlds", "mean_normalised"),
+        parts.append(Part(f"ranking_{comm}", ("algorithm", "rank", "gains", "score", "worlds", "mean_normalised", "bound"),
                           tuple(ranking(rows, comm)), f"gain ranking, {display_name(comm)}: score = sum of per-world ranks",
                           text_rows=15))
-    return Table("gains", "gains: ranking of the gain combinations (SPEC §8, Fig. 5a/5b)", tuple(parts),
+    return Table("gains", "gains: ranking of the gain combinations (the study's Fig. 5a/5b)", tuple(parts),
                  (CENSORING_NOTE, normalisation_note("A1m1d-R1m1d (all gains 1, i.e. RW) in the same world and comm"),
-                  "ties within a world share the mean of their ranks"))
+                  "ties within a world share the mean of their ranks; a censored mean ranks at its lower bound"))
 
 
 def plot(tab: Table, ax=None, top: int = 10):
     """Fig. 5a/5b: one panel per comm setting, the ``top`` combinations in rank order."""
     rankings = [p for p in tab.parts if p.name.startswith("ranking_")]
     per_world = tab.part("per_world").rows
-    fig, axes = panel_axes(ax, len(rankings), ncols=1, panel_size=(8.0, 3.6))
+    fig, axes = panel_axes(ax, len(rankings), ncols=1, panel_size=(10.5, 3.8))
     for axis, part, letter in zip(axes, rankings, "abcdefgh"):
         best = part.rows[:top]
         x = np.arange(len(best), dtype=float)
-        axis.bar(x, np.nan_to_num([r["mean_normalised"] for r in best], nan=0.0), 0.6,
-                 label=f"mean over worlds ({display_name(part.rows[0]['algorithm'])})")
-        for i, r in enumerate(best):
-            ys = [w["normalised"] for w in per_world if w["algorithm"] == r["algorithm"] and w["gains"] == r["gains"]]
-            axis.plot(np.full(len(ys), x[i]), ys, ls="none", marker="o", ms=3, color="k", alpha=0.6)
+        bars = axis.bar(x, np.nan_to_num([r["mean_normalised"] for r in best], nan=0.0), 0.6,
+                        label=f"bar: mean over worlds ({display_name(part.rows[0]['algorithm'])})")
+        censored = mark_bounds(bars, [r.get("bound") for r in best])
+        world_dots(axis, x, [[w for w in per_world if w["algorithm"] == r["algorithm"] and w["gains"] == r["gains"]]
+                             for r in best])
         axis.set_xticks(x, [f"{r['gains']}\n({r['score']:g})" for r in best], rotation=45, ha="right", fontsize="x-small")
         axis.axhline(1.0, color="0.4", lw=0.8, ls="--")
         axis.set_ylabel("t_90 / t_90 of RW")
         axis.set_title(f"Fig. 5{letter}: best gains, {display_name(part.rows[0]['algorithm'])} (score in brackets)")
-        axis.legend(fontsize="small")
+        legend_outside(axis, censored=censored)
     return fig
-
-
-def _best_is_study_best(tab: Table) -> Claim:
-    statement = f"{BEST_GAINS} ranks first among the gain combinations (N0-Q1 and N100-Q40)"
-    rankings = [p for p in tab.parts if p.name.startswith("ranking_") and p.rows]
-    if not rankings:
-        return Claim.unmeasured(statement)
-    winners = {p.rows[0]["algorithm"]: p.rows[0]["gains"] for p in rankings}
-    places = {p.rows[0]["algorithm"]: next((r["rank"] for r in p.rows if r["gains"] == BEST_GAINS), None)
-              for p in rankings}
-    held = all(g == BEST_GAINS for g in winners.values())
-    text = "; ".join(f"{display_name(c)}: winner {g}, {BEST_GAINS} ranked {places[c]} of {len(p.rows)}"
-                     for (c, g), p in zip(winners.items(), rankings))
-    return Claim(statement, held, text)
 
 
 EXPERIMENT = Experiment(
@@ -145,5 +132,4 @@ EXPERIMENT = Experiment(
     algorithms=COMMS,
     quick=QuickSettings(reps=3, max_time=3000.0, worlds=("One50m", "Two50m", "Uniform50m"),
                         note="16 combinations (a_m, r_m in {1, 4}; a_d in {1, 100}; r_d in {1, 10})"),
-    claims=(_best_is_study_best,),
 )

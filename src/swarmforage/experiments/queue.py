@@ -19,10 +19,9 @@ import numpy as np
 from ..worlds import WORLDS
 from .algorithms import comm_label, display_name
 from .base import Experiment, QuickSettings
-from .claims import Claim, per_world_values
 from .configs import world_algorithm_grid
-from .figures import panel_axes
-from .tables import CENSORING_NOTE, NORM_COLUMNS, normalisation_note, TIME_COLUMNS, Part, Table, normalise, time_rows
+from .figures import legend_outside, mark_bounds, panel_axes, world_dots
+from .tables import CENSORING_NOTE, combine_bounds, NORM_COLUMNS, normalisation_note, TIME_COLUMNS, Part, Table, normalise, time_rows
 
 __all__ = ["EXPERIMENT", "QUEUES", "ALGORITHMS", "table", "plot"]
 
@@ -38,13 +37,14 @@ def table(runs) -> Table:
     summary = []
     for a in dict.fromkeys(r["algorithm"] for r in rows):
         vals = [r["normalised"] for r in rows if r["algorithm"] == a and math.isfinite(r["normalised"])]
-        summary.append({"algorithm": a, "worlds": len(vals),
+        bound = combine_bounds(r["bound"] for r in rows if r["algorithm"] == a and math.isfinite(r["normalised"]))
+        summary.append({"algorithm": a, "worlds": len(vals), "bound": bound,
                         "mean_normalised": float(np.mean(vals)) if vals else math.nan,
                         "min_normalised": float(np.min(vals)) if vals else math.nan,
                         "max_normalised": float(np.max(vals)) if vals else math.nan})
-    return Table("queue", "queue: filter size under noise, t_90 normalised by RW (SPEC §8, Fig. 5c)",
+    return Table("queue", "queue: filter size under noise, t_90 normalised by RW (the study's Fig. 5c)",
                  (Part("per_world", KEYS + TIME_COLUMNS + NORM_COLUMNS, tuple(rows), "per world and algorithm"),
-                  Part("summary", ("algorithm", "worlds", "mean_normalised", "min_normalised", "max_normalised"),
+                  Part("summary", ("algorithm", "worlds", "mean_normalised", "min_normalised", "max_normalised", "bound"),
                        tuple(summary), "per algorithm, over worlds")),
                  (CENSORING_NOTE, normalisation_note("RW in the same world")))
 
@@ -56,38 +56,16 @@ def plot(tab: Table, ax=None):
     fig, (axis,) = panel_axes(ax, 1, panel_size=(7.0, 4.0))
     names = [display_name(r["algorithm"]) for r in summary]
     x = np.arange(len(summary), dtype=float)
-    axis.bar(x, np.nan_to_num([r["mean_normalised"] for r in summary], nan=0.0), 0.6, color="tab:blue",
-             label="mean over worlds")
-    for i, s in enumerate(summary):
-        ys = [r["normalised"] for r in rows if r["algorithm"] == s["algorithm"]]
-        axis.plot(np.full(len(ys), x[i]), ys, ls="none", marker="o", ms=3, color="k", alpha=0.6)
+    bars = axis.bar(x, np.nan_to_num([r["mean_normalised"] for r in summary], nan=0.0), 0.6, color="tab:blue",
+                    label="bar: mean over worlds")
+    censored = mark_bounds(bars, [r.get("bound") for r in summary])
+    world_dots(axis, x, [[r for r in rows if r["algorithm"] == s["algorithm"]] for s in summary])
     axis.set_xticks(x, names, rotation=30, ha="right")
     axis.axhline(1.0, color="0.4", lw=0.8, ls="--")
     axis.set_ylabel("t_90 / t_90 of RW")
     axis.set_title("Fig. 5c: queue size of the average filter (N100)")
-    axis.legend(fontsize="small")
+    legend_outside(axis, censored=censored)
     return fig
-
-
-def _queue_helps(tab: Table) -> Claim:
-    statement = "Under noise, the Q40 average filter is faster than no filtering (N100-Q40 beats N100-Q1 on average)"
-    s = {r["algorithm"]: r["mean_normalised"] for r in tab.part("summary").rows}
-    if not all(math.isfinite(s.get(a, math.nan)) for a in ("n100q40", "n100q1")):
-        return Claim.unmeasured(statement)
-    return Claim(statement, s["n100q40"] < s["n100q1"],
-                 f"mean t_90/RW: N100-Q1 {s['n100q1']:.3f}, N100-Q40 {s['n100q40']:.3f}")
-
-
-def _q40_close_to_noiseless(tab: Table, tolerance: float = 0.10) -> Claim:
-    statement = f"With Q40 the noisy swarm is close to the noiseless one (N0-Q1), within {tolerance:.0%} on average"
-    a = per_world_values(tab, "per_world", "n100q40", "mean_t90")
-    b = per_world_values(tab, "per_world", "n0q1", "mean_t90")
-    common = sorted(set(a) & set(b))
-    if not common:
-        return Claim.unmeasured(statement)
-    ratio = float(np.mean([a[w] / b[w] for w in common]))
-    return Claim(statement, abs(ratio - 1.0) <= tolerance,
-                 f"mean t_90(N100-Q40)/t_90(N0-Q1) = {ratio:.3f} over {len(common)} worlds")
 
 
 EXPERIMENT = Experiment(
@@ -100,5 +78,4 @@ EXPERIMENT = Experiment(
     worlds=tuple(WORLDS),
     algorithms=ALGORITHMS,
     quick=QuickSettings(reps=4, max_time=3000.0, worlds=("One50m", "Two50m", "Uniform50m")),
-    claims=(_queue_helps, _q40_close_to_noiseless),
 )

@@ -7,7 +7,14 @@ each run's pick times; a run that picked fewer is censored and enters at its tim
     E_n = tp / (n · t̄_tp)          efficiency of n robots (targets per robot-second)
     E_r = E_n / E_1 = t̄_tp(1) / (n · t̄_tp(n))     relative efficiency (1 = linear speed-up)
 
-with ``t̄_tp`` the mean over repetitions. The 95 % CI of ``t̄_tp`` (t-based, :mod:`.stats`)
+with ``t̄_tp`` the mean over repetitions.
+
+Time limits: a swarm of n robots gets ``max_time(n) = T · max(1, 36/n)`` simulated seconds,
+``T`` = ``run.max_time`` (36,000 s) or ``--max-time``. The study's 36,000 s is a limit for 36
+robots; one robot needs about 36 times longer for the same 180 targets (E_r ≈ 1 at worst), so
+a fixed limit censors the very runs every E_r is divided by (11–20 of 30 single-robot runs in
+One50m hit 36,000 s). With ``36/n`` the single robot gets 1,296,000 s; runs still censored are
+counted, and any E_r whose reference E_1 includes censored runs is marked as a bound. The 95 % CI of ``t̄_tp`` (t-based, :mod:`.stats`)
 maps through the decreasing function ``t ↦ tp/(n·t)`` to the CI of ``E_n``, and that,
 divided by ``E_1`` (treated as a constant), to the CI of ``E_r``.
 
@@ -23,28 +30,39 @@ import numpy as np
 from ..worlds import WORLDS
 from .algorithms import display_name
 from .base import Experiment, GridPoint, QuickSettings, Resolved
-from .claims import Claim
 from .configs import point_config
-from .figures import panel_axes
-from .stats import spearman, summarise_times
-from .tables import CENSORING_NOTE, Part, Table, check_one_config, group_runs
+from .figures import legend_outside, panel_axes
+from .stats import ratio_ci, summarise_times
+from .tables import Part, Table, check_one_config, group_runs, ratio_bound
 
-__all__ = ["EXPERIMENT", "SIZES", "TP", "grid", "table", "plot", "pick_time"]
+__all__ = ["EXPERIMENT", "SIZES", "TP", "REFERENCE_SIZE", "size_limit", "grid", "table", "plot", "pick_time"]
 
 #: Swarm sizes of the study.
 SIZES = (1, 9, 16, 25, 36, 49, 64, 81, 100)
 QUICK_SIZES = (1, 4, 9, 16, 36)
 #: Targets whose collection defines the efficiency.
 TP = 180
+#: The swarm size the base time limit is meant for (the study's standard 36 robots).
+REFERENCE_SIZE = 36
 ALGORITHMS = ("rw", "n0q1", "n100q40")
 KEYS = ("world", "algorithm", "n_robots")
 
 
+def size_limit(n: int, max_time: float) -> float:
+    """``max_time(n) = max_time · max(1, 36/n)`` (s): the time limit of a swarm of ``n`` robots (module docstring)."""
+    return float(max_time) * max(1.0, REFERENCE_SIZE / n)
+
+
 def grid(r: Resolved) -> list[GridPoint]:
     sizes = QUICK_SIZES if r.quick else SIZES
-    return [GridPoint({"world": w, "algorithm": a, "n_robots": n},
-                      point_config(w, a, r.max_time, swarm={"n_robots": n}).to_dict())
-            for w in r.worlds for a in r.algorithms for n in sizes]
+    points = []
+    for w in r.worlds:
+        for a in r.algorithms:
+            base = point_config(w, a, r.max_time, profile=r.profile)
+            for n in sizes:
+                cfg = base.replace(swarm={"n_robots": n}, run={"max_time": size_limit(n, base.run.max_time)})
+                points.append(GridPoint({"world": w, "algorithm": a, "n_robots": n}, cfg.to_dict()))
+    return points
 
 
 def pick_time(result: dict, tp: int = TP) -> float | None:
@@ -65,6 +83,7 @@ def table(runs) -> Table:
     groups = group_runs(runs, KEYS)
     check_one_config(groups, "scalability")
     rows = []
+    summaries = {}
     for labels, rs in groups:
         times, cens = [], []
         for r in rs:
@@ -72,29 +91,40 @@ def table(runs) -> Table:
             times.append(t if t is not None else r.t_end)
             cens.append(t is None)
         s = summarise_times(times, cens)
+        summaries[(labels["world"], labels["algorithm"], labels["n_robots"])] = s
         e_n, e_lo, e_hi = _efficiency(labels["n_robots"], s.mean, s.low, s.high)
         rows.append({**labels, "runs": s.runs, "censored": s.censored, "mean_t_tp": s.mean, "ci_low": s.low,
-                     "ci_high": s.high, "E_n": e_n, "E_n_low": e_lo, "E_n_high": e_hi})
-    single = {(r["world"], r["algorithm"]): r["E_n"] for r in rows if r["n_robots"] == 1}
+                     "ci_high": s.high, "E_n": e_n, "E_n_low": e_lo, "E_n_high": e_hi,
+                     "E_bound": "<=" if s.censored else None})
     for r in rows:
-        e1 = single.get((r["world"], r["algorithm"]), math.nan)
-        for src, dst in (("E_n", "E_r"), ("E_n_low", "E_r_low"), ("E_n_high", "E_r_high")):
-            r[dst] = r[src] / e1 if math.isfinite(e1) and e1 > 0 else math.nan
-    columns = KEYS + ("runs", "censored", "mean_t_tp", "ci_low", "ci_high", "E_n", "E_r", "E_r_low", "E_r_high")
+        s1 = summaries.get((r["world"], r["algorithm"], 1))
+        sn = summaries[(r["world"], r["algorithm"], r["n_robots"])]
+        if s1 is None:
+            r.update({"E_r": math.nan, "E_r_low": math.nan, "E_r_high": math.nan, "E_r_bound": None})
+            continue
+        n = r["n_robots"]
+        ratio, low, high = ratio_ci(s1, sn) if n != 1 else (1.0, 1.0, 1.0)  # E_r = t_1 / (n t_n); E_1 = 1 exactly
+        r.update({"E_r": ratio / n, "E_r_low": low / n, "E_r_high": high / n,
+                  "E_r_bound": None if n == 1 else ratio_bound(s1.censored > 0, sn.censored > 0)})
+    columns = KEYS + ("runs", "censored", "mean_t_tp", "ci_low", "ci_high", "E_n", "E_r", "E_r_low", "E_r_high",
+                      "E_r_bound")
     return Table("scalability", f"scalability: relative efficiency E_r = E_n / E_1, E_n = tp/(n t_tp), tp = {TP} "
-                                "(SPEC §6, Fig. 8)",
+                                "(the study's Fig. 8)",
                  (Part("efficiency", columns, tuple(rows), "per world, algorithm and swarm size"),),
-                 (CENSORING_NOTE.replace("t_90", f"the {TP}th pick") +
-                  "; for E_n that makes the value an upper bound",
-                  "E_n CI = tp/(n t) over the t-based 95 % CI of the mean t_tp; E_r CI = E_n CI / E_1 "
-                  "(E_1's own error not propagated)"))
+                 (f"censored runs (fewer than {TP} picks by the time limit) enter means at their time limit, so a "
+                  "mean t_tp marked '>=' is a lower bound and its E_n an upper bound ('<='); E_r_bound: '>=' when E_1 "
+                  "includes censored runs, '<=' when E_n does, '?' when both do",
+                  "time limit of n robots: run.max_time x max(1, 36/n)",
+                  "E_n CI = tp/(n t) over the t-based 95 % CI of the mean t_tp; E_r = t_1 / (n t_n) with a delta-method "
+                  "95 % CI carrying the errors of both means"))
 
 
 def plot(tab: Table, ax=None):
     """Fig. 8: one panel per world, ``E_r`` against n per algorithm with 95 % CI bars."""
     rows = tab.part("efficiency").rows
     worlds = list(dict.fromkeys(r["world"] for r in rows))
-    fig, axes = panel_axes(ax, len(worlds), ncols=min(3, max(1, len(worlds))))
+    fig, axes = panel_axes(ax, len(worlds), ncols=min(3, max(1, len(worlds))), panel_size=(5.6, 3.6))
+    censored_any = False
     for axis, w in zip(axes, worlds):
         for a in dict.fromkeys(r["algorithm"] for r in rows if r["world"] == w):
             sel = [r for r in rows if r["world"] == w and r["algorithm"] == a]
@@ -103,30 +133,18 @@ def plot(tab: Table, ax=None):
             lo = np.array([r["E_r_low"] for r in sel], dtype=float)
             hi = np.array([r["E_r_high"] for r in sel], dtype=float)
             err = np.vstack([np.nan_to_num(y - lo, nan=0.0, posinf=0.0), np.nan_to_num(hi - y, nan=0.0, posinf=0.0)])
-            axis.errorbar(n, y, yerr=np.clip(err, 0.0, None), marker="o", ms=3, capsize=2, label=display_name(a))
+            line = axis.errorbar(n, y, yerr=np.clip(err, 0.0, None), marker="o", ms=4, capsize=2, label=display_name(a))
+            hollow = np.array([r["E_r_bound"] is not None for r in sel])
+            if hollow.any():  # bounds: hollow markers over the line's own
+                censored_any = True
+                axis.plot(n[hollow], y[hollow], ls="none", marker="o", ms=7, markerfacecolor="white",
+                          markeredgecolor=line[0].get_color(), gid=f"bound:{a}")
         axis.axhline(1.0, color="0.4", lw=0.8, ls="--")
         axis.set_xlabel("swarm size n")
         axis.set_ylabel("E_r = E_n / E_1")
         axis.set_title(f"Fig. 8: {w}")
-        axis.legend(fontsize="small")
+    legend_outside(axes[-1], censored=censored_any)
     return fig
-
-
-def _efficiency_falls(tab: Table) -> Claim:
-    statement = ("Relative efficiency E_r falls as the swarm grows (over the sizes n > 1; E_1 = 1 is the reference), "
-                 "for every algorithm")
-    rows = [r for r in tab.part("efficiency").rows if math.isfinite(r["E_r"]) and r["n_robots"] > 1]
-    corr, last = {}, {}
-    for a in dict.fromkeys(r["algorithm"] for r in rows):
-        sel = sorted((r for r in rows if r["algorithm"] == a), key=lambda r: r["n_robots"])
-        corr[a] = spearman([r["n_robots"] for r in sel], [r["E_r"] for r in sel])
-        last[a] = sel[-1]
-    if not corr or not all(math.isfinite(c) for c in corr.values()):
-        return Claim.unmeasured(statement, "not measured (needs E_r at three or more swarm sizes above 1)")
-    return Claim(statement, all(c < 0 for c in corr.values()),
-                 "Spearman correlation of E_r with n: " +
-                 ", ".join(f"{display_name(a)} {c:+.2f} (E_r = {last[a]['E_r']:.2f} at n = {last[a]['n_robots']})"
-                           for a, c in corr.items()))
 
 
 EXPERIMENT = Experiment(
@@ -141,5 +159,4 @@ EXPERIMENT = Experiment(
     quick=QuickSettings(reps=4, worlds=("One50m",),
                         note=f"swarm sizes {', '.join(map(str, QUICK_SIZES))}; 1 world (One50m)"),
     needs_results=True,
-    claims=(_efficiency_falls,),
 )

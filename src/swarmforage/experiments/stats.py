@@ -23,7 +23,8 @@ from typing import Sequence
 
 import numpy as np
 
-__all__ = ["CONFIDENCE", "MeanCI", "mean_ci", "TimeSummary", "summarise_times", "rank_average", "spearman"]
+__all__ = ["CONFIDENCE", "MeanCI", "mean_ci", "TimeSummary", "summarise_times", "rank_average", "spearman",
+           "wilson", "ratio_ci"]
 
 #: Two-sided confidence level of every interval.
 CONFIDENCE = 0.95
@@ -82,6 +83,54 @@ def summarise_times(times: Sequence[float], censored: Sequence[bool]) -> TimeSum
     ci = mean_ci(times)
     return TimeSummary(runs=ci.n, censored=int(np.sum(np.asarray(censored, dtype=bool))),
                        mean=ci.mean, low=ci.low, high=ci.high)
+
+
+def wilson(k: int, n: int, confidence: float = CONFIDENCE) -> tuple[float, float, float]:
+    """Share ``k/n`` with its Wilson score interval, always inside [0, 1].
+
+    With ``z = Φ⁻¹((1+c)/2)`` and ``p̂ = k/n``::
+
+        centre = (p̂ + z²/2n) / (1 + z²/n),   half = z/(1 + z²/n) · √(p̂(1−p̂)/n + z²/4n²)
+
+    Returns ``(p̂, low, high)``; NaN for ``n = 0``.
+    """
+    from scipy.stats import norm
+
+    if n <= 0:
+        return math.nan, math.nan, math.nan
+    z = float(norm.ppf((1.0 + confidence) / 2.0))
+    p = k / n
+    denom = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z / denom * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    return p, max(0.0, centre - half), min(1.0, centre + half)
+
+
+def ratio_ci(a: MeanCI | TimeSummary, b: MeanCI | TimeSummary, confidence: float = CONFIDENCE) -> tuple[float, float, float]:
+    """``a.mean / b.mean`` with a 95 % CI that carries both means' sampling errors (delta method, log scale).
+
+    Each mean's standard error is recovered from its t-interval, ``se = half-width /
+    t_{(1+c)/2, k−1}``; on the log scale ``se(ln r) = √((se_a/a)² + (se_b/b)²)`` and the
+    interval is ``r · exp(± z · se(ln r))``, which stays positive like the ratio itself.
+    Returns ``(r, low, high)`` (NaN where a mean or interval is missing).
+    """
+    from scipy.stats import norm
+    from scipy.stats import t as student_t
+
+    def se(s):
+        if s.runs < 2 if isinstance(s, TimeSummary) else s.n < 2:
+            return math.nan
+        k = s.runs if isinstance(s, TimeSummary) else s.n
+        return (s.high - s.low) / 2.0 / float(student_t.ppf((1.0 + confidence) / 2.0, k - 1))
+
+    if not (math.isfinite(a.mean) and math.isfinite(b.mean)) or b.mean == 0:
+        return math.nan, math.nan, math.nan
+    r = a.mean / b.mean
+    rel = math.hypot(se(a) / a.mean if a.mean else 0.0, se(b) / b.mean)
+    if not math.isfinite(rel):
+        return r, math.nan, math.nan
+    spread = math.exp(float(norm.ppf((1.0 + confidence) / 2.0)) * rel)
+    return r, r / spread, r * spread
 
 
 def rank_average(values: Sequence[float]) -> np.ndarray:

@@ -26,16 +26,22 @@ from .algorithms import algorithm_order, display_name
 from .base import Experiment, GridOptions
 from .stats import summarise_times
 
-__all__ = ["Part", "Table", "TIME_COLUMNS", "NORM_COLUMNS", "CENSORING_NOTE", "normalisation_note",
-           "select_runs", "label_sort_key", "group_runs", "time_rows", "normalise", "check_one_config"]
+__all__ = ["Part", "Table", "TIME_COLUMNS", "NORM_COLUMNS", "CENSORING_NOTE", "BOUND_OF", "normalisation_note",
+           "select_runs", "label_sort_key", "group_runs", "time_rows", "normalise", "ratio_bound", "combine_bounds", "row_summary", "check_one_config",
+           "stop_time"]
+
+#: Columns whose text gets a ``>=`` / ``<=`` prefix from the bound column named here.
+BOUND_OF = {"normalised": "bound", "mean_normalised": "bound", "variability": "bound", "E_n": "E_bound",
+            "E_r": "E_r_bound"}
 
 #: Columns :func:`time_rows` adds after the labels.
 TIME_COLUMNS = ("runs", "censored", "mean_t90", "ci_low", "ci_high")
 #: Columns :func:`normalise` adds.
-NORM_COLUMNS = ("normalised", "norm_ci_low", "norm_ci_high")
+NORM_COLUMNS = ("normalised", "norm_ci_low", "norm_ci_high", "bound")
 
 CENSORING_NOTE = ("censored runs (time limit reached before t_90) enter means at their time limit; a mean marked "
-                  "'>=' includes such runs and is a lower bound")
+                  "'>=' includes such runs and is a lower bound; 'bound' says what that makes a normalised value: "
+                  "'>=' (the row is censored), '<=' (its reference is), '?' (both: neither bound holds)")
 
 
 def normalisation_note(reference: str) -> str:
@@ -110,8 +116,10 @@ def _cell(column: str, value: Any, row: Mapping[str, Any]) -> str:
         return "yes" if value else "no"
     if isinstance(value, float):
         text = f"{value:.4g}" if abs(value) < 1e-3 or abs(value) >= 1e5 else f"{value:.4f}".rstrip("0").rstrip(".")
-        if (column.startswith("mean_t") or column == "normalised") and row.get("censored"):
+        if column.startswith("mean_t") and row.get("censored"):
             text = ">=" + text
+        elif column in BOUND_OF and row.get(BOUND_OF[column]) in (">=", "<="):
+            text = row[BOUND_OF[column]] + text
         return text
     return str(value)
 
@@ -126,7 +134,7 @@ def _aligned(columns: Sequence[str], rows: Sequence[Mapping[str, Any]]) -> list[
 
 def _numeric(text: str) -> bool:
     try:
-        float(text.lstrip(">="))
+        float(text.lstrip("<>="))
         return True
     except ValueError:
         return False
@@ -141,11 +149,44 @@ def select_runs(experiment: Experiment, store: Store, options: GridOptions | Non
     every run of the experiment's namespace.
     """
     runs = store.runs(experiment.namespace, with_results=experiment.needs_results)
+    if any(r.t_90 is None and not r.censored for r in runs):
+        runs = _with_stop_times(runs, store, experiment)
     if options is None:
         return runs
     resolved = experiment.resolve(options)
     keys = experiment.config_keys(resolved)
     return [r for r in runs if r.config_key in keys and (options.reps is None or r.rep < options.reps)]
+
+
+def stop_time(result: Mapping[str, Any]) -> float | None:
+    """Time (s) of the ``ceil(stop_fraction · T)``-th pick of a stored simulation result, ``None`` if fewer were picked.
+
+    Tables use it for a finished run stored with ``t_90 = None`` and ``censored = false``
+    (runs with ``run.stop_fraction`` other than 0.9 were stored so before the engine fixed
+    it), so that no finished run is dropped from a mean.
+    """
+    picks = result.get("pick_times") if isinstance(result, Mapping) else None
+    config = result.get("config", {}) if isinstance(result, Mapping) else {}
+    if not isinstance(picks, list) or not picks:
+        return None
+    fraction = float(config.get("run", {}).get("stop_fraction", 0.9))
+    need = math.ceil(fraction * len(picks) - 1e-9)
+    done = sorted(t for t in picks if t is not None)
+    return float(done[need - 1]) if 0 < need <= len(done) else None
+
+
+def _with_stop_times(runs: list[StoredRun], store: Store, experiment: Experiment) -> list[StoredRun]:
+    """Fill ``t_90`` of finished runs stored without one from their pick times (:func:`stop_time`)."""
+    import dataclasses
+
+    full = {r.run_key: r.result for r in store.runs(experiment.namespace, with_results=True)}
+    out = []
+    for r in runs:
+        if r.t_90 is None and not r.censored:
+            t = stop_time(full.get(r.run_key) or {})
+            r = dataclasses.replace(r, t_90=t) if t is not None else dataclasses.replace(r, censored=True)
+        out.append(r)
+    return out
 
 
 def label_sort_key(labels: Mapping[str, Any], keys: Sequence[str]) -> tuple:
@@ -196,12 +237,44 @@ def time_rows(runs: Iterable[StoredRun], keys: Sequence[str], experiment: str = 
     return rows
 
 
+def ratio_bound(censored: bool, reference_censored: bool) -> str | None:
+    """What censoring makes ``mean / reference mean``: ``">="``, ``"<="``, ``"?"`` or ``None`` (exact).
+
+    A censored group's mean is a lower bound, so the ratio is a lower bound when only the
+    numerator is censored, an upper bound when only the reference is, and no bound at all
+    when both are.
+    """
+    if censored and reference_censored:
+        return "?"
+    if censored:
+        return ">="
+    if reference_censored:
+        return "<="
+    return None
+
+
+def combine_bounds(bounds: Iterable[str | None]) -> str | None:
+    """The bound of a mean of values with these bounds: one direction survives, mixed directions give ``"?"``."""
+    kinds = {b for b in bounds if b is not None}
+    if not kinds:
+        return None
+    return kinds.pop() if len(kinds) == 1 else "?"
+
+
+def row_summary(row: Mapping[str, Any], mean: str = "mean_t90", low: str = "ci_low", high: str = "ci_high"):
+    """The :class:`~.stats.TimeSummary` a :func:`time_rows` row was made from (for :func:`.stats.ratio_ci`)."""
+    from .stats import TimeSummary
+
+    return TimeSummary(runs=row["runs"], censored=row["censored"], mean=row[mean], low=row[low], high=row[high])
+
+
 def normalise(rows: Sequence[dict[str, Any]], reference: Callable[[dict[str, Any]], Mapping[str, Any] | None],
               keys: Sequence[str], value: str = "mean_t90", low: str = "ci_low", high: str = "ci_high") -> list[dict[str, Any]]:
-    """Add ``normalised = value / value_ref`` (and the CI bounds over the same ``value_ref``).
+    """Add ``normalised = value / value_ref`` (and the CI bounds over the same ``value_ref``) and its ``bound``.
 
     ``reference(row)`` gives the labels of the reference group of ``row`` (``None`` = none);
-    a missing reference leaves NaN.
+    a missing reference leaves NaN. ``bound`` is :func:`ratio_bound` of the row's and the
+    reference's censored counts.
     """
     index = {tuple(r.get(k) for k in keys): r for r in rows}
     out = []
@@ -212,5 +285,6 @@ def normalise(rows: Sequence[dict[str, Any]], reference: Callable[[dict[str, Any
         ok = den is not None and math.isfinite(den) and den > 0
         out.append({**r, "normalised": r[value] / den if ok else math.nan,
                     "norm_ci_low": r[low] / den if ok else math.nan,
-                    "norm_ci_high": r[high] / den if ok else math.nan})
+                    "norm_ci_high": r[high] / den if ok else math.nan,
+                    "bound": ratio_bound(bool(r.get("censored")), bool(ref.get("censored"))) if ok else None})
     return out

@@ -14,12 +14,10 @@ Fig. 9): :func:`.vision_1d.plot` of the per-run rows.
 from __future__ import annotations
 
 import json
-import math
 
 from .base import Experiment, GridPoint, QuickSettings, Resolved, canonical_json
-from .claims import Claim
 from .figures import panel_axes
-from .stats import mean_ci, spearman
+from .stats import mean_ci
 from .tables import Part, Table, group_runs
 
 __all__ = ["EXPERIMENT", "run_vision_1d", "warm_vision_1d", "grid", "table", "plot", "SECONDS"]
@@ -48,8 +46,9 @@ def grid(r: Resolved) -> list[GridPoint]:
 
     probs = tuple(vision_1d.GRID)
     seconds = float(r.max_time) if r.max_time is not None else SECONDS
+    rule = {} if r.profile == "paper" else {"rule": r.profile}  # the paper rule is simulate_1d's default
     return [GridPoint({"rate_hz": float(rate), "p_s2s": float(s2s), "p_u2s": float(u2s)},
-                      {"p_s2s": float(s2s), "p_u2s": float(u2s), "rate_hz": float(rate), "seconds": seconds})
+                      {"p_s2s": float(s2s), "p_u2s": float(u2s), "rate_hz": float(rate), "seconds": seconds, **rule})
             for rate in vision_1d.RATES_HZ for s2s in probs for u2s in probs]
 
 
@@ -59,19 +58,21 @@ def table(runs) -> Table:
     rows, per_run = [], []
     for labels, rs in group_runs(runs, KEYS):
         ci = mean_ci([r.result["forward_share"] for r in rs])
+        # a share lies in [0, 1]: the t-interval of the mean share is cut to it
+        ci = type(ci)(ci.n, ci.mean, max(0.0, ci.low), min(1.0, ci.high)) if ci.n >= 2 else ci
         seen = mean_ci([r.result["seen_share"] for r in rs])
         rows.append({**labels, "p_s": stationary_p_s(labels["p_s2s"], labels["p_u2s"]), "runs": ci.n,
                      "forward_share": ci.mean, "ci_low": ci.low, "ci_high": ci.high, "seen_share": seen.mean})
         per_run.extend({**r.result, "rep": r.rep} for r in rs)
     rows.sort(key=lambda r: (-r["rate_hz"], r["p_s"], r["p_s2s"], r["p_u2s"]))
-    return Table("vision-1d", "vision-1d: share of forward moves of a listener against P_s (SPEC §8, Fig. 9)",
+    return Table("vision-1d", "vision-1d: share of forward moves of a listener against P_s (the study's Fig. 9)",
                  (Part("per_point", ("rate_hz", "p_s2s", "p_u2s", "p_s", "runs", "forward_share", "ci_low", "ci_high",
                                      "seen_share"), tuple(rows), "per vision rate and chain, mean over repetitions",
                        text_rows=60),
                   Part("runs", ("rate_hz", "p_s2s", "p_u2s", "p_s", "rep", "forward_share", "seen_share"),
                        tuple(per_run), "per run (simulate_1d output)", text_rows=0)),
                  ("forward_share = share of steps the listener moves toward the source; 95 % CI t-based over "
-                  "repetitions",))
+                  "repetitions, cut to [0, 1]",))
 
 
 def plot(tab: Table, ax=None):
@@ -87,20 +88,6 @@ def plot(tab: Table, ax=None):
     return fig
 
 
-def _forward_rises(tab: Table) -> Claim:
-    statement = "The listener moves toward the source more often as P_s grows (every vision rate)"
-    rows = [r for r in tab.part("per_point").rows if math.isfinite(r["forward_share"])]
-    corr = {rate: spearman([r["p_s"] for r in rows if r["rate_hz"] == rate],
-                           [r["forward_share"] for r in rows if r["rate_hz"] == rate])
-            for rate in dict.fromkeys(r["rate_hz"] for r in rows)}
-    corr = {k: c for k, c in corr.items() if math.isfinite(c)}
-    if not corr:
-        return Claim.unmeasured(statement)
-    return Claim(statement, all(c > 0 for c in corr.values()),
-                 "Spearman correlation of forward share with P_s: " +
-                 ", ".join(f"{rate:g} Hz {c:+.2f}" for rate, c in corr.items()))
-
-
 EXPERIMENT = Experiment(
     name="vision-1d",
     title="signal consistency in 1-D: a listener following a source whose vision flips its signal",
@@ -112,5 +99,4 @@ EXPERIMENT = Experiment(
     warm=warm_vision_1d,
     quick=QuickSettings(reps=3, max_time=2000.0),
     needs_results=True,
-    claims=(_forward_rises,),
 )

@@ -15,17 +15,11 @@ per algorithm (points sorted by P_s).
 
 from __future__ import annotations
 
-import math
-
-import numpy as np
-
 from ..models.vision import stationary_p_s
 from .algorithms import display_name
 from .base import Experiment, GridPoint, QuickSettings, Resolved
-from .claims import Claim
 from .configs import point_config
-from .figures import panel_axes
-from .stats import spearman
+from .figures import legend_outside, panel_axes
 from .tables import CENSORING_NOTE, NORM_COLUMNS, normalisation_note, TIME_COLUMNS, Part, Table, normalise, time_rows
 
 __all__ = ["EXPERIMENT", "PROBABILITIES", "RATES_HZ", "WORLDS", "grid", "table", "plot"]
@@ -53,11 +47,12 @@ def grid(r: Resolved) -> list[GridPoint]:
                 for s2s in probs:
                     for u2s in probs:
                         labels = {"world": w, "algorithm": a, "rate_hz": rate, "p_s2s": s2s, "p_u2s": u2s}
-                        cfg = point_config(w, a, r.max_time, vision={"p_s2s": s2s, "p_u2s": u2s, "rate_hz": rate})
+                        cfg = point_config(w, a, r.max_time, profile=r.profile,
+                                           vision={"p_s2s": s2s, "p_u2s": u2s, "rate_hz": rate})
                         pts.append(GridPoint(labels, cfg.to_dict()))
     if "rw" not in r.algorithms:  # the normalisation needs the reference in every world
         for w in r.worlds:
-            pts.append(GridPoint({"world": w, **REFERENCE}, point_config(w, "rw", r.max_time).to_dict()))
+            pts.append(GridPoint({"world": w, **REFERENCE}, point_config(w, "rw", r.max_time, profile=r.profile).to_dict()))
     return pts
 
 
@@ -67,7 +62,7 @@ def table(runs) -> Table:
         row["p_s"] = stationary_p_s(row["p_s2s"], row["p_u2s"])
     rows = normalise(rows, lambda row: {"world": row["world"], **REFERENCE}, KEYS)
     return Table("vision-foraging", "vision-foraging: t_90 against detection probability, normalised by RW with "
-                                    "perfect vision at 40 Hz (SPEC §8, Fig. 10/11)",
+                                    "perfect vision at 40 Hz (the study's Fig. 10/11)",
                  (Part("per_point", KEYS + ("p_s",) + TIME_COLUMNS + NORM_COLUMNS, tuple(rows),
                        "per world, algorithm, vision rate and chain", text_rows=60),),
                  (CENSORING_NOTE, normalisation_note("RW with perfect vision at 40 Hz in the same world"),
@@ -79,39 +74,32 @@ def plot(tab: Table, ax=None):
     rows = tab.part("per_point").rows
     rates = sorted(dict.fromkeys(r["rate_hz"] for r in rows), reverse=True)
     worlds = list(dict.fromkeys(r["world"] for r in rows))
-    fig, axes = panel_axes(ax, len(rates) * len(worlds), ncols=max(1, len(worlds)))
+    fig, axes = panel_axes(ax, len(rates) * len(worlds), ncols=max(1, len(worlds)), panel_size=(4.8, 3.4))
+    colours = {a: f"C{k}" for k, a in enumerate(dict.fromkeys(r["algorithm"] for r in rows))}
+    censored = False
     for i, rate in enumerate(rates):
         for j, w in enumerate(worlds):
             axis = axes[i * len(worlds) + j]
-            for a in dict.fromkeys(r["algorithm"] for r in rows):
+            for a, colour in colours.items():
                 sel = sorted((r for r in rows if r["world"] == w and r["rate_hz"] == rate and r["algorithm"] == a),
                              key=lambda r: (r["p_s"], r["p_s2s"], r["p_u2s"]))
-                if sel:
-                    axis.plot([r["p_s"] for r in sel], [r["normalised"] for r in sel], ls="none", marker="o", ms=3,
-                              alpha=0.7, label=display_name(a))
+                if not sel:
+                    continue
+                axis.plot([r["p_s"] for r in sel], [r["normalised"] for r in sel], ls="none", marker="o", ms=3.5,
+                          alpha=0.8, color=colour, label=display_name(a))
+                bounded = [r for r in sel if r.get("bound") is not None]
+                if bounded:  # white-filled over the dot: hollow
+                    censored = True
+                    axis.plot([r["p_s"] for r in bounded], [r["normalised"] for r in bounded], ls="none", marker="o",
+                              ms=5, markerfacecolor="white", color=colour, gid=f"bound:{a}", label="_bound")
             axis.axhline(1.0, color="0.4", lw=0.8, ls="--")
             axis.set_xlabel("P_s")
-            axis.set_ylabel("t_90 / t_90 of RW, perfect vision")
-            axis.set_title(f"{w}, vision {rate:g} Hz")
-            axis.legend(fontsize="x-small")
-    fig.suptitle("Fig. 10/11: foraging time against detection probability")
+            axis.set_ylabel("t_90 / t_90 of RW\n(perfect vision, 40 Hz)")
+            axis.set_title(f"{w}, vision {rate:g} Hz", fontsize="medium")
+    legend_outside(axes[len(worlds) - 1], fontsize="x-small", censored=censored)
+    # a short title that fits one panel's width: the clipped one named the figure twice
+    fig.suptitle("Fig. 10/11: t_90 against detection probability P_s", fontsize="medium")
     return fig
-
-
-def _slower_when_blind(tab: Table) -> Claim:
-    statement = "Foraging slows down as the detection probability P_s falls (every algorithm, world and rate)"
-    rows = [r for r in tab.part("per_point").rows if math.isfinite(r["normalised"])]
-    corr = {}
-    for key in dict.fromkeys((r["world"], r["algorithm"], r["rate_hz"]) for r in rows):
-        sel = [r for r in rows if (r["world"], r["algorithm"], r["rate_hz"]) == key]
-        corr[key] = spearman([r["p_s"] for r in sel], [r["normalised"] for r in sel])
-    corr = {k: c for k, c in corr.items() if math.isfinite(c)}
-    if not corr:
-        return Claim.unmeasured(statement)
-    neg = sum(c < 0 for c in corr.values())
-    return Claim(statement, neg == len(corr),
-                 f"Spearman correlation of normalised t_90 with P_s negative in {neg} of {len(corr)} "
-                 f"(world, algorithm, rate) groups; median {float(np.median(list(corr.values()))):+.2f}")
 
 
 EXPERIMENT = Experiment(
@@ -125,5 +113,4 @@ EXPERIMENT = Experiment(
     algorithms=ALGORITHMS,
     quick=QuickSettings(reps=3, max_time=2000.0, worlds=("One50m",),
                         note="P_s2s, P_u2s in {0.1, 0.9, 1.0}; rates 40 and 1 Hz; 1 world (One50m)"),
-    claims=(_slower_when_blind,),
 )
