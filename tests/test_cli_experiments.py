@@ -38,9 +38,7 @@ def _ledger(path):
     """All runs (version-1 columns, rebuilt by the store) but ``finished_at``; the code version belongs to the checkout."""
     con = sqlite3.connect(path)
     assert con.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
-    n, distinct = con.execute("SELECT COUNT(*), COUNT(DISTINCT run_key) FROM runs").fetchone()
     con.close()
-    assert n == distinct
     columns = ("run_key", "experiment", "labels_json", "rep", "config_key", "config_json", "seed", "t_90", "t_end",
                "censored")
     out = []
@@ -49,6 +47,7 @@ def _ledger(path):
             result = json.loads(row["result_json"])
             result.pop("version")
             out.append(tuple(row[c] for c in columns) + (result,))
+    assert len({row[0] for row in out}) == len(out)  # no run twice
     return out
 
 
@@ -185,8 +184,9 @@ def test_reproduce_writes_figures_tables_and_a_report(tmp_path):
                  "--out", str(out), "--workers", "2"]) == 0
     report = (out / "report.md").read_text()
     assert "quick" in report and "vision-1d" in report
-    assert "| The listener moves toward the source" in report
-    assert any(v in report for v in ("**held**", "**not held**"))
+    assert "| vision1d-rises: The share of forward moves rises with P_s at 1 and 4 Hz |" in report
+    assert any(v in report for v in ("**agrees**", "**differs**"))
+    assert "## What reproduces and what does not" in report
     assert (out / "figures" / "fig9_vision-1d.png").stat().st_size > 0
     assert json.loads((out / "tables" / "vision-1d.json").read_text())["parts"]["per_point"]["rows"]
 

@@ -12,6 +12,7 @@ import pytest
 from swarmforage.config import ConfigError, SimConfig
 from swarmforage.experiments import registry
 from swarmforage.experiments.algorithms import algorithm_overrides, display_name
+from swarmforage.experiments.claims import claims_of
 from swarmforage.experiments.base import (Experiment, GridOptions, GridPoint, canonical_json, config_key, run_key,
                                           run_seed)
 from swarmforage.experiments.user import load_user_experiment, user_experiment
@@ -113,7 +114,7 @@ def test_registry_is_complete():
         assert e.name == name
         assert e.default_reps == 30
         assert callable(e.grid) and callable(e.table) and callable(e.plot) and callable(e.run)
-        assert e.figure and e.claims
+        assert e.figure and claims_of(e.name)
         assert e.specs(GridOptions(quick=True, reps=1))
     assert registry.get("robustness").namespace == "foraging"
     with pytest.raises(ConfigError, match="must be one of"):

@@ -30,6 +30,8 @@ def _grid_options(p: argparse.ArgumentParser, selection: bool = False) -> None:
                    help=f"{what}comma-separated algorithm labels: rw, n0q1, n100q40, alns, nXqY (default: the experiment's)")
     p.add_argument("--quick", action="store_true", help=f"{what}the quick variant (fewer reps, coarser grid, shorter time limit)")
     p.add_argument("--max-time", type=float, default=None, metavar="S", help=f"{what}simulated seconds before a run is censored")
+    p.add_argument("--profile", default="paper", choices=("paper", "original"),
+                   help=f"{what}the switches runs start from: paper (the study's text, default) or original (its code)")
 
 
 def _executor_options(p: argparse.ArgumentParser) -> None:
@@ -48,12 +50,13 @@ def _options(args: argparse.Namespace):
     from ..experiments.base import GridOptions
 
     return GridOptions(reps=args.reps, worlds=_split(args.worlds), algorithms=_split(args.algorithms),
-                       quick=args.quick, max_time=args.max_time)
+                       quick=args.quick, max_time=args.max_time, profile=args.profile)
 
 
 def _selection(args: argparse.Namespace):
     """Grid options for table/plot, or ``None`` (all stored runs) when none was given."""
-    given = any(getattr(args, k) is not None for k in ("reps", "worlds", "algorithms", "max_time")) or args.quick
+    given = (any(getattr(args, k) is not None for k in ("reps", "worlds", "algorithms", "max_time")) or args.quick
+             or args.profile != "paper")
     return _options(args) if given else None
 
 
@@ -188,7 +191,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
             if n not in names():
                 raise ConfigError("--experiments", n, "must be among " + ", ".join(names()))
     path = reproduce(args.out, _executor_factory(args), quick=args.quick, store=args.store, experiments=chosen,
-                     progress=ProgressPrinter(), reps=args.reps, max_time=args.max_time)
+                     progress=ProgressPrinter(), reps=args.reps, max_time=args.max_time,
+                     profiles=_split(args.profiles) or ())
     print(f"wrote {path}", file=sys.stderr)
     return 0
 
@@ -273,6 +277,8 @@ def register(subparsers) -> None:
                    help="simulated seconds per run for every experiment (default: each experiment's)")
     p.add_argument("--store", default=None, help="ledger (default OUT/results.sqlite)")
     p.add_argument("--experiments", default=None, metavar="E1,E2", help="only these experiments")
+    p.add_argument("--profiles", default="paper", metavar="P1,P2",
+                   help="profiles to run and report side by side: paper, original or paper,original (default paper)")
     _executor_options(p)
     p.set_defaults(handler=_cmd_reproduce)
 

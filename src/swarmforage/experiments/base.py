@@ -154,7 +154,6 @@ class Experiment:
     runs_of : share the runs (seeds and store rows) of another experiment, e.g. robustness
         is computed from the foraging runs; ``None`` = its own.
     needs_results : the table reads full result JSON, not only t_90 / censored.
-    claims : callables ``claim(table) -> Claim`` checked by ``swarmforage reproduce``.
     """
 
     name: str
@@ -173,7 +172,6 @@ class Experiment:
     quick: QuickSettings = field(default_factory=lambda: QuickSettings(reps=3))
     runs_of: str | None = None
     needs_results: bool = False
-    claims: tuple[Callable[[Any], Any], ...] = ()
     description: str = ""
 
     def __post_init__(self):

@@ -1,15 +1,17 @@
 """Reproduce the study: run every experiment, write every table and figure and a Markdown report.
 
-The report states, for each of the study's claims (the ``claims`` of each experiment), what
-was measured and whether the claim held. Under ``quick`` every experiment uses its
-:class:`~.base.QuickSettings` (fewer repetitions, coarser grids, shorter time limits), and
-the report lists them, so its verdicts are indicative only.
+The report states each of the study's claims (:mod:`.claims`) with the study's number, ours
+with its 95 % CI, the verdict and the rule that decided it, one column pair per profile:
+``paper`` (the study's text) and ``original`` (the authors' code), so a reader sees what each
+gives. Under ``quick`` every experiment uses its :class:`~.base.QuickSettings` (fewer
+repetitions, coarser grids, shorter time limits), and the report lists them, so its verdicts
+are indicative only.
 
 Output folder::
 
-    results.sqlite          the ledger (unless another store is given)
-    tables/NAME.txt|.json   each experiment's table
-    figures/figN_NAME.png   each experiment's figure
+    results.sqlite                  the ledger (unless another store is given)
+    tables/NAME[_PROFILE].txt|.json each experiment's table (no suffix for the paper profile)
+    figures/figN_NAME[_PROFILE].png each experiment's figure
     report.md
 """
 
@@ -20,14 +22,14 @@ import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Sequence
 
-from ..config import ConfigError
+from ..config import PROFILES, ConfigError
 from ..executors import Executor
 from ..store import open_store
 from ..version import code_version
 from .base import Experiment, GridOptions
-from .claims import Claim
+from .claims import ClaimResult, check_claims, claims_of
 from .figures import save_figure
 from .registry import get, names
 from .sweep import Progress, SweepReport, run_sweep
@@ -38,33 +40,48 @@ __all__ = ["ExperimentOutcome", "reproduce", "write_report"]
 
 @dataclass(frozen=True)
 class ExperimentOutcome:
-    """What reproducing one experiment produced."""
+    """What reproducing one experiment under one profile produced."""
 
     experiment: Experiment
     options: GridOptions
     sweep: SweepReport
     table_text: str | None
     figure: Path | None
-    claims: tuple[tuple[Claim, str], ...]  # (claim, experiment name)
+    claims: tuple[ClaimResult, ...]
     error: str | None = None
 
+    @property
+    def profile(self) -> str:
+        return self.options.profile
 
-def _figure_name(e: Experiment) -> str:
+
+def _suffix(profile: str) -> str:
+    return "" if profile == "paper" else f"_{profile}"
+
+
+def _figure_name(e: Experiment, profile: str = "paper") -> str:
     fig = e.figure.replace("/", "-") if e.figure else "x"
-    return f"fig{fig}_{e.name}.png"
+    return f"fig{fig}_{e.name}{_suffix(profile)}.png"
 
 
 def reproduce(out: str | Path, executor_factory: Callable[[], Executor], quick: bool = False,
               store: str | Path | None = None, experiments: tuple[str, ...] | None = None,
               progress: Callable[[Progress], None] | None = None, reps: int | None = None,
-              max_time: float | None = None) -> Path:
-    """Run ``experiments`` (default: all registered) into ``store`` and write tables, figures and the report.
+              max_time: float | None = None, profiles: Sequence[str] = ("paper",)) -> Path:
+    """Run ``experiments`` (default: all registered) under each of ``profiles`` into ``store``; write tables,
+    figures and the report.
 
     ``reps`` and ``max_time`` (s), when given, replace every experiment's own (quick) values.
 
     Returns the report's path. Interrupting (Ctrl-C) keeps the finished runs; rerunning
     continues.
     """
+    profiles = tuple(dict.fromkeys(profiles))
+    for p in profiles:
+        if p not in PROFILES:
+            raise ConfigError("--profiles", p, "must be among " + ", ".join(PROFILES))
+    if not profiles:
+        raise ConfigError("--profiles", "", "must name at least one of " + ", ".join(PROFILES))
     out_dir = Path(out)
     if out_dir.exists() and not out_dir.is_dir():
         raise ConfigError("--out", str(out), "must be a folder")
@@ -74,35 +91,33 @@ def reproduce(out: str | Path, executor_factory: Callable[[], Executor], quick: 
     chosen = [get(n) for n in (experiments or names())]
     outcomes: list[ExperimentOutcome] = []
     started = time.monotonic()
-    for e in chosen:
-        options = GridOptions(quick=quick, reps=reps, max_time=max_time)
-        with open_store(store_path) as st:
-            report = run_sweep(e, st, executor_factory(), options, progress=progress)
-        if report.interrupted:
-            raise KeyboardInterrupt
-        outcomes.append(_tabulate(e, options, report, store_path, out_dir))
+    with open_store(store_path):  # refuse an unwritable ledger (or a second writer) before any run
+        pass
+    for profile in profiles:
+        for e in chosen:
+            options = GridOptions(quick=quick, reps=reps, max_time=max_time, profile=profile)
+            with open_store(store_path) as st:
+                report = run_sweep(e, st, executor_factory(), options, progress=progress)
+            if report.interrupted:
+                raise KeyboardInterrupt
+            outcomes.append(_tabulate(e, options, report, store_path, out_dir))
     path = out_dir / "report.md"
     path.write_text(write_report(outcomes, quick, time.monotonic() - started, store_path))
     return path
 
 
 def _tabulate(e: Experiment, options: GridOptions, sweep: SweepReport, store_path: Path, out_dir: Path) -> ExperimentOutcome:
+    suffix = _suffix(options.profile)
     try:
         with open_store(store_path, readonly=True) as st:
             runs = select_runs(e, st, options)
         if not runs:
             raise ConfigError("store", str(store_path), f"holds no runs of {e.name}")
         tab = e.table(runs)
-        (out_dir / "tables" / f"{e.name}.txt").write_text(tab.to_text())
-        (out_dir / "tables" / f"{e.name}.json").write_text(tab.to_json())
-        fig_path = save_figure(e.plot(tab), out_dir / "figures" / _figure_name(e))
-        claims = []
-        for check in e.claims:
-            try:
-                claims.append((check(tab), e.name))
-            except (KeyError, ValueError, ZeroDivisionError) as exc:
-                claims.append((Claim(getattr(check, "__name__", "claim"), None, f"could not be checked ({exc})"), e.name))
-        return ExperimentOutcome(e, options, sweep, tab.to_text(), fig_path, tuple(claims))
+        (out_dir / "tables" / f"{e.name}{suffix}.txt").write_text(tab.to_text())
+        (out_dir / "tables" / f"{e.name}{suffix}.json").write_text(tab.to_json())
+        fig_path = save_figure(e.plot(tab), out_dir / "figures" / _figure_name(e, options.profile))
+        return ExperimentOutcome(e, options, sweep, tab.to_text(), fig_path, tuple(check_claims(e.name, tab)))
     except (ConfigError, KeyError, ValueError) as exc:
         return ExperimentOutcome(e, options, sweep, None, None, (), error=str(exc))
 
@@ -122,33 +137,77 @@ def _settings_line(e: Experiment, options: GridOptions) -> str:
     return "; ".join(parts)
 
 
+def _cell(text: str) -> str:
+    return text.replace("|", "\\|").replace("\n", " ")
+
+
+def _summary(outcomes: list[ExperimentOutcome], profiles: Sequence[str]) -> list[str]:
+    """'What reproduces and what does not': counts per profile and the claims that differ."""
+    lines = ["## What reproduces and what does not", ""]
+    for p in profiles:
+        results = [c for o in outcomes if o.profile == p for c in o.claims]
+        counts = {v: sum(c.finding.verdict == v for c in results) for v in ("agrees", "differs", "not measured")}
+        differ = [c.claim.key for c in results if c.finding.verdict == "differs"]
+        lines.append(f"- **{p}** profile: {counts['agrees']} claims agree, {counts['differs']} differ, "
+                     f"{counts['not measured']} not measured" + (f"; differ: {', '.join(differ)}" if differ else ""))
+    return lines + [""]
+
+
 def write_report(outcomes: list[ExperimentOutcome], quick: bool, elapsed: float, store_path: Path) -> str:
-    """The Markdown report: settings, the claims with their verdicts, then each experiment's table and figure."""
+    """The Markdown report: settings, the study's claims with ours and the verdicts per profile, then each
+    experiment's table and figure."""
     now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    profiles = list(dict.fromkeys(o.profile for o in outcomes)) or ["paper"]
     lines = ["# swarmforage: reproduction of the RepAtt study", "",
              f"- generated {now} by swarmforage {code_version()} on {os.cpu_count()} cores, "
              f"wall time {elapsed / 60:.1f} min",
              f"- mode: **{'quick' if quick else 'full'}**" +
              (" — fewer repetitions, coarser grids and shorter time limits than the study (below); verdicts are "
               "indicative only" if quick else " — the study's grids and 30 repetitions"),
+             "- profiles: " + ", ".join(f"**{p}**" for p in profiles) +
+             " (paper = the study's text, original = the authors' code; the switches are in the README)",
              f"- ledger: `{store_path}` (query it with sqlite3; schema in docs/experiments.md)", ""]
-    lines += ["## Claims", "", "| claim | experiment | verdict | measured |", "|---|---|---|---|"]
-    for o in outcomes:
-        for claim, name in o.claims:
-            lines.append(f"| {claim.statement} | {name} | **{claim.verdict}** | {claim.measured} |")
-        if o.error:
-            lines.append(f"| (all claims of {o.experiment.name}) | {o.experiment.name} | **not measured** | {o.error} |")
-    lines += ["", "## Experiments", ""]
+    lines += _summary(outcomes, profiles)
+    lines += ["## The study's claims", "",
+              "Ours: value [95 % CI]; `>=` / `<=` where censored runs make it a bound. Each claim's verdict follows "
+              "the rule in its row.", ""]
+    head = "| claim | the study | " + " | ".join(f"ours ({p}) | verdict ({p})" for p in profiles) + " | rule |"
+    by_key = {(o.profile, c.claim.key): c for o in outcomes for c in o.claims}
+    errors = {(o.profile, o.experiment.name): o.error for o in outcomes if o.error}
+    for e in dict.fromkeys(o.experiment for o in outcomes):
+        claims = claims_of(e.name)
+        if not claims:
+            continue
+        lines += [f"### {e.name}" + (f" (the study's Fig. {e.figure})" if e.figure else ""), "", head,
+                  "|---|---|" + "---|---|" * len(profiles) + "---|"]
+        notes = []
+        for claim in claims:
+            cells = [_cell(claim.statement), _cell(claim.study)]
+            for p in profiles:
+                r = by_key.get((p, claim.key))
+                if r is None:
+                    why = errors.get((p, e.name), "not run")
+                    cells += ["-", "**not measured**"]
+                    notes.append(f"- {claim.key} ({p}): {why}")
+                    continue
+                cells += [_cell(r.finding.ours), f"**{r.finding.verdict}**"]
+                if r.finding.note:
+                    notes.append(f"- {claim.key} ({p}): {r.finding.note}")
+            cells.append(_cell(claim.rule))
+            lines.append(f"| {claim.key}: " + " | ".join(cells) + " |")
+        lines += [""] + (["Notes:", ""] + notes + [""] if notes else [])
+    lines += ["## Experiments", ""]
     for o in outcomes:
         e = o.experiment
         s = o.sweep
-        lines += [f"### {e.name} — {e.title}" + (f" (Fig. {e.figure})" if e.figure else ""), "",
+        lines += [f"### {e.name} ({o.profile}) — {e.title}" + (f" (the study's Fig. {e.figure})" if e.figure else ""),
+                  "",
                   f"- settings: {_settings_line(e, o.options)}",
                   f"- runs: {s.reused + s.added} of {s.total} stored ({s.added} new this time, {s.reused} reused)"
                   + (f"; **{s.failed} failed**" if s.failed else "")]
         lines += [f"  - failure: `{msg}`" for msg in s.errors]
         if o.figure is not None:
-            lines += ["", f"![{e.name}](figures/{o.figure.name})"]
+            lines += ["", f"![{e.name} ({o.profile})](figures/{o.figure.name})"]
         if o.table_text:
             lines += ["", "```", o.table_text.rstrip(), "```"]
         if o.error:
