@@ -101,6 +101,7 @@ def build(path: Path, runs: int, packed: int) -> float:
 
     experiment = get("gains")
     resolved = experiment.resolve(GridOptions())
+    packed = -(-packed // resolved.reps) * resolved.reps  # whole grid points, so no repetition is skipped
     templates = _templates()
     rng = np.random.default_rng(20261216)
     start = time.monotonic()

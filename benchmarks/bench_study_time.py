@@ -1,0 +1,97 @@
+"""How long the whole study takes: full-size wall time of every experiment (prints figures, asserts nothing).
+
+    .venv/bin/python benchmarks/bench_study_time.py [--experiments foraging,queue,...] [--workers 2]
+                                                    [--gains-share 0.10] [--profile paper] [--ledger PATH]
+
+For each experiment (default: all but ``robustness``, which reuses the foraging runs and is
+timed as its table only) it runs the full grid — the study's 30 repetitions — through the
+same sweep as ``swarmforage experiment`` into one ledger, and prints
+
+    experiment   runs   wall time   runs/s
+
+The gain search (540,000 runs, hours on two cores) is projected: a random sample of
+``--gains-share`` (default 10 %) of its runs, drawn evenly over the grid (every
+``1/share``-th run spec in a seeded shuffle, so worlds, gains and comms are all represented),
+is run and timed, and the full wall time is ``sample time / share``. Runs already in
+``--ledger`` are not rerun (resume after an interruption), and their time is not counted,
+so use a fresh ledger for figures you report.
+
+This takes hours of the machine's cores; run it when nothing else does, e.g.
+``nohup .venv/bin/python benchmarks/bench_study_time.py --ledger study.sqlite > study_time.txt &``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import random
+import sys
+import time
+from pathlib import Path
+
+DEFAULT = ("queue", "foraging", "scalability", "vision-foraging", "vision-1d", "gains")
+
+
+class _Sample:
+    """An experiment whose specs are a seeded, evenly spread share of another's (for the gain search)."""
+
+    def __init__(self, experiment, share: float, seed: int = 13):
+        self._e = experiment
+        self.share = share
+        self.seed = seed
+
+    def __getattr__(self, name):
+        return getattr(self._e, name)
+
+    def specs(self, options=None):
+        specs = self._e.specs(options)
+        order = list(range(len(specs)))
+        random.Random(self.seed).shuffle(order)
+        step = max(1, round(1 / self.share))
+        return [specs[i] for i in sorted(order[::step])]
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--experiments", default=",".join(DEFAULT))
+    ap.add_argument("--workers", type=int, default=os.cpu_count())
+    ap.add_argument("--gains-share", type=float, default=0.10)
+    ap.add_argument("--profile", default="paper", choices=("paper", "original"))
+    ap.add_argument("--ledger", type=Path, default=Path("study_time.sqlite"))
+    args = ap.parse_args(argv)
+
+    from swarmforage.executors import make_executor
+    from swarmforage.experiments.base import GridOptions
+    from swarmforage.experiments.registry import get
+    from swarmforage.experiments.sweep import run_sweep
+    from swarmforage.store import open_store
+
+    print(f"full-size study on {os.cpu_count()} cores, {args.workers} workers, profile {args.profile}; "
+          f"ledger {args.ledger}")
+    print(f"{'experiment':<18}{'runs':>9}{'wall time':>12}{'runs/s':>9}  note")
+    total = 0.0
+    for name in [n.strip() for n in args.experiments.split(",") if n.strip()]:
+        experiment = get(name)
+        options = GridOptions(profile=args.profile)
+        note = ""
+        if name == "gains":
+            experiment = _Sample(experiment, args.gains_share)
+        with open_store(args.ledger) as st:
+            t0 = time.monotonic()
+            report = run_sweep(experiment, st, make_executor("local", args.workers), options)
+            took = time.monotonic() - t0
+        if report.interrupted:
+            sys.exit(130)
+        runs = report.added
+        rate = runs / took if took > 0 else float("nan")
+        if name == "gains":
+            full = len(get("gains").specs(options))
+            note = f"sample of {report.total} runs ({args.gains_share:.0%}); projected for all {full}"
+            took, runs = took / args.gains_share, full
+        total += took
+        print(f"{name:<18}{runs:>9}{took / 3600:>10.2f} h{rate:>9.2f}  {note}", flush=True)
+    print(f"{'total':<18}{'':>9}{total / 3600:>10.2f} h")
+
+
+if __name__ == "__main__":
+    main()
