@@ -180,3 +180,18 @@ def test_user_experiment_errors(change, match):
     data.update(change)
     with pytest.raises(ConfigError, match=match):
         user_experiment(data).specs()
+
+
+def test_profile_is_a_grid_option_paper_by_default():
+    e = registry.get("foraging")
+    paper = e.specs(GridOptions(reps=1, worlds=("One50m",)))
+    assert [s.run_key for s in paper] == [s.run_key for s in e.specs(GridOptions(reps=1, worlds=("One50m",),
+                                                                                 profile="paper"))]
+    original = e.specs(GridOptions(reps=1, worlds=("One50m",), profile="original"))
+    assert not {s.config_key for s in paper} & {s.config_key for s in original}
+    assert {json.loads(s.config_json)["profile"] for s in original} == {"original"}
+    assert {json.loads(s.config_json)["comm"]["alpha"] for s in original} == {0.1039}
+    v1d = registry.get("vision-1d").points(GridOptions(quick=True, profile="original"))
+    assert {p.config["rule"] for p in v1d} == {"original"}
+    with pytest.raises(ConfigError, match="--profile"):
+        GridOptions(profile="theirs")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 
 import pytest
@@ -11,6 +12,7 @@ from .experiments_fakes import stored
 from swarmforage.config import ConfigError
 from swarmforage.experiments import registry
 from swarmforage.experiments.stats import mean_ci, rank_average, summarise_times
+from swarmforage.experiments.tables import select_runs
 
 T_975_2 = 4.302652729749462  # Student t quantile 0.975 with 2 degrees of freedom (scipy.stats.t.ppf)
 T_975_1 = 12.706204736174694  # ... with 1 degree of freedom
@@ -200,3 +202,21 @@ def test_table_json_has_every_part():
     assert set(d["parts"]) == {"per_world"}
     assert len(d["parts"]["per_world"]["rows"]) == 4
     assert d["notes"]
+
+
+def test_a_finished_run_stored_without_t_90_is_timed_from_its_picks(tmp_path):
+    """stop_fraction 0.5 of 4 targets: the run ends at the 2nd pick; stored as t_90 = None, censored = False."""
+    from swarmforage.store import NewRun, open_store
+
+    e = registry.get("foraging")
+    rows = []
+    for rep, picks in enumerate(([5.0, None, 2.0, 9.0], [1.0, 3.0, None, None])):
+        result = {"censored": False, "config": {"run": {"stop_fraction": 0.5}}, "pick_times": picks, "t_90": None}
+        rows.append(NewRun(f"k{rep}", "foraging", json.dumps({"world": "One50m", "algorithm": "rw"}), rep, "ck", "{}",
+                           rep, None, 9.0, False, json.dumps(result, sort_keys=True), "test"))
+    with open_store(tmp_path / "s.sqlite") as st:
+        st.add(rows)
+        runs = select_runs(e, st, None)
+    assert sorted(r.t_90 for r in runs) == [3.0, 5.0]  # the 2nd pick of each
+    row = e.table(runs).part("per_world").rows[0]
+    assert (row["runs"], row["censored"], row["mean_t90"]) == (2, 0, 4.0)
