@@ -227,3 +227,24 @@ def test_plot_draws_into_a_given_axes():
     ax = fig.subplots()
     assert registry.get("foraging").plot(tab, ax=ax) is fig
     check_foraging(fig, tab)
+
+
+def test_values_that_censoring_makes_bounds_are_hatched_with_a_legend_note():
+    from swarmforage.experiments.figures import CENSORED_NOTE
+
+    runs = [stored({"world": w, "algorithm": a}, t, rep, censored=(a == "rw" and w == "One100m" and rep == 0))
+            for w in ("One50m", "One100m") for a, t in (("rw", 900.0), ("n0q1", 300.0)) for rep in range(3)]
+    fig = registry.get("foraging").plot(registry.get("foraging").table(runs))
+    axis = fig.axes[0]
+    hatched = [(c.get_label(), i) for c in axis.containers if isinstance(c, BarContainer)
+               for i, bar in enumerate(c.patches) if bar.get_hatch()]
+    # One100m's reference (RW) is censored: both of its bars are bounds (RW >= itself: '?'; N0-Q1 '<=')
+    assert sorted(hatched) == [("N0-Q1", 1), ("RW", 1)]
+    assert CENSORED_NOTE in [t.get_text() for t in axis.get_legend().get_texts()]
+
+
+def test_a_plain_figure_has_no_censored_note():
+    from swarmforage.experiments.figures import CENSORED_NOTE
+
+    fig = registry.get("foraging").plot(hand_tables()["foraging"])
+    assert CENSORED_NOTE not in [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
