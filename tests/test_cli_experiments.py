@@ -196,3 +196,9 @@ def test_commands_are_registered():
     for argv in (["experiment", "foraging"], ["table", "foraging"], ["plot", "foraging", "--out", "f.png"],
                  ["export", "--out", "r.csv"], ["reproduce", "--out", "d"], ["demo"]):
         assert callable(parser.parse_args(argv).handler)
+
+
+def test_profile_applies_to_study_experiments_only(swept, capsys):
+    d = swept["dir"]
+    assert main(["table", str(d / "sweep.toml"), "--store", str(d / "ref.sqlite"), "--profile", "original"]) == 2
+    assert "--profile" in capsys.readouterr().err

@@ -48,6 +48,11 @@ def _split(text: str | None) -> tuple[str, ...] | None:
 
 def _options(args: argparse.Namespace):
     from ..experiments.base import GridOptions
+    from ..experiments.registry import names
+
+    if args.profile != "paper" and getattr(args, "name", None) not in names():
+        raise ConfigError("--profile", args.profile, "applies to the study's experiments; a user experiment sets "
+                                                     "profile in its TOML's [base]")
 
     return GridOptions(reps=args.reps, worlds=_split(args.worlds), algorithms=_split(args.algorithms),
                        quick=args.quick, max_time=args.max_time, profile=args.profile)
