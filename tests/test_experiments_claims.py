@@ -83,3 +83,13 @@ def test_checks_on_an_empty_table_are_not_measured(name):
     for r in check_claims(name, Table(name, "", ())):
         assert r.finding.verdict in VERDICTS and r.finding.verdict == "not measured"
     assert claims_of(name)
+
+
+def test_every_check_runs_on_every_experiments_table():
+    """On varied hand-made tables no check fails: each gives a verdict or says what it lacks."""
+    from .test_experiments_figures import hand_tables
+
+    for name, tab in hand_tables().items():
+        for r in check_claims(name, tab):
+            assert not r.finding.note.startswith("could not be checked"), (r.claim.key, r.finding.note)
+            assert r.finding.verdict != "not measured" or r.finding.note

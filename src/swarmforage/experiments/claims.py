@@ -261,7 +261,7 @@ def _repatt_faster(tab: Table) -> Finding:
 def _improvement_check(worlds: Sequence[str], study: Sequence[float], algorithms: Sequence[str]) -> Callable[[Table], Finding]:
     """The study's t/RW per world (from its % improvements) inside our CI, for any of ``algorithms``."""
     def check(tab: Table) -> Finding:
-        parts, agree_with, measured = [], [], 0
+        parts, agree_with, seen = [], [], set()
         for a in algorithms:
             hits = 0
             texts = []
@@ -269,24 +269,27 @@ def _improvement_check(worlds: Sequence[str], study: Sequence[float], algorithms
                 x = _foraging_ratio(tab, w, a)
                 if x is None:
                     continue
-                measured += 1
+                seen.add(w)
                 hits += _inside(s, x[1], x[2])
                 texts.append(f"{w} {_fmt(*x)}")
             if texts:
                 parts.append(f"{display_name(a)}: " + ", ".join(texts))
-                if hits == len(worlds):
+                if hits == len(texts):
                     agree_with.append(display_name(a))
         if not parts:
             return _unmeasured()
         both = len(algorithms) > 1
         note = _join("the study's text does not say whether N0-Q1 or N100-Q40; both shown" if both else "",
-                     f"agrees for {', '.join(agree_with)}" if agree_with and both else "")
+                     f"agrees for {', '.join(agree_with)}" if agree_with and both else "",
+                     _coverage(sorted(seen), worlds) if len(worlds) > 1 else "")
         return Finding("agrees" if agree_with else "differs", "; ".join(parts), note)
 
     return check
 
 
 def _weakest_50m(tab: Table) -> Finding:
+    if _foraging_ratio(tab, "Uniform50m", "n0q1") is None and _foraging_ratio(tab, "Uniform50m", "n100q40") is None:
+        return _unmeasured("Uniform50m (with RW and RepAtt) not run")
     parts, verdicts = [], []
     for a in ("n0q1", "n100q40"):
         vals = {w: x for w in WORLDS_50 if (x := _foraging_ratio(tab, w, a))}
@@ -358,11 +361,12 @@ def _uniform50_fastest(tab: Table) -> Finding:
     rows = _rows(tab, "variability")
     if not rows:
         return _unmeasured()
+    if not any(r["world"] == "Uniform50m" for r in _rows(tab, "per_world")):
+        return _unmeasured("Uniform50m not among the worlds run")
     others = [f"{display_name(r['algorithm'])}: {r['best_world']}" for r in rows if r["best_world"] != "Uniform50m"]
     return Finding("differs" if others else "agrees",
                    "fastest world: " + ", ".join(f"{display_name(r['algorithm'])} {r['best_world']}" for r in rows),
-                   "Uniform50m not among the worlds run" if not any(
-                       r["world"] == "Uniform50m" for r in _rows(tab, "per_world")) else "")
+                   _coverage(sorted({r["world"] for r in _rows(tab, "per_world")})))
 
 
 # --------------------------------------------------------------------------- scalability
@@ -554,6 +558,8 @@ def _vf_repatt_sensitive(tab: Table) -> Finding:
 def _vf_rate(tab: Table) -> Finding:
     rows = _vf(tab)
     texts, ok, any_ = [], True, False
+    if not any(r["algorithm"] == "n0q1" and r["world"].startswith("One") for r in rows):
+        return _unmeasured("no N0-Q1 runs in a single-cluster world")
     for w in ("One50m", "One100m"):
         for a in ("n0q1", "rw", "n100q40"):
             fast, slow = _slowdown(rows, a, w, 40.0), _slowdown(rows, a, w, 1.0)
