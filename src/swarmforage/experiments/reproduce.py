@@ -195,6 +195,12 @@ def write_report(outcomes: list[ExperimentOutcome], quick: bool, elapsed: float,
                     notes.append(f"- {claim.key} ({p}): {r.finding.note}")
             cells.append(_cell(claim.rule))
             lines.append(f"| {claim.key}: " + " | ".join(cells) + " |")
+            verdicts = {p: by_key[(p, claim.key)].finding.verdict for p in profiles if (p, claim.key) in by_key}
+            if {"agrees", "differs"} <= set(verdicts.values()):
+                agree = [p for p, v in verdicts.items() if v == "agrees"]
+                notes.append(f"- {claim.key}: agrees under {', '.join(agree)} only: the profile switches (the study's "
+                             "text against its code; README, Profiles) change this result"
+                             + (", unless it is the sampling noise of the quick settings" if quick else ""))
         lines += [""] + (["Notes:", ""] + notes + [""] if notes else [])
     lines += ["## Experiments", ""]
     for o in outcomes:
