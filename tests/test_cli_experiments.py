@@ -35,19 +35,19 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _ledger(path):
-    """All ``runs`` rows but ``finished_at``; the code version belongs to the checkout, not to the sweep."""
+    """All runs (version-1 columns, rebuilt by the store) but ``finished_at``; the code version belongs to the checkout."""
     con = sqlite3.connect(path)
     assert con.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
-    rows = con.execute("SELECT run_key, experiment, labels_json, rep, config_key, config_json, seed, t_90, t_end, "
-                       "censored, result_json FROM runs ORDER BY run_key").fetchall()
-    n, distinct = con.execute("SELECT COUNT(*), COUNT(DISTINCT run_key) FROM runs").fetchone()
     con.close()
-    assert n == distinct
+    columns = ("run_key", "experiment", "labels_json", "rep", "config_key", "config_json", "seed", "t_90", "t_end",
+               "censored")
     out = []
-    for row in rows:
-        result = json.loads(row[-1])
-        result.pop("version")
-        out.append(row[:-1] + (result,))
+    with open_store(path, readonly=True) as st:
+        for row in st.rows():
+            result = json.loads(row["result_json"])
+            result.pop("version")
+            out.append(tuple(row[c] for c in columns) + (result,))
+    assert len({row[0] for row in out}) == len(out)  # no run twice
     return out
 
 
@@ -184,8 +184,9 @@ def test_reproduce_writes_figures_tables_and_a_report(tmp_path):
                  "--out", str(out), "--workers", "2"]) == 0
     report = (out / "report.md").read_text()
     assert "quick" in report and "vision-1d" in report
-    assert "| The listener moves toward the source" in report
-    assert any(v in report for v in ("**held**", "**not held**"))
+    assert "| vision1d-rises: The share of forward moves rises with P_s at 1 and 4 Hz |" in report
+    assert any(v in report for v in ("**agrees**", "**differs**"))
+    assert "## What reproduces and what does not" in report
     assert (out / "figures" / "fig9_vision-1d.png").stat().st_size > 0
     assert json.loads((out / "tables" / "vision-1d.json").read_text())["parts"]["per_point"]["rows"]
 
@@ -195,3 +196,9 @@ def test_commands_are_registered():
     for argv in (["experiment", "foraging"], ["table", "foraging"], ["plot", "foraging", "--out", "f.png"],
                  ["export", "--out", "r.csv"], ["reproduce", "--out", "d"], ["demo"]):
         assert callable(parser.parse_args(argv).handler)
+
+
+def test_profile_applies_to_study_experiments_only(swept, capsys):
+    d = swept["dir"]
+    assert main(["table", str(d / "sweep.toml"), "--store", str(d / "ref.sqlite"), "--profile", "original"]) == 2
+    assert "--profile" in capsys.readouterr().err

@@ -12,6 +12,7 @@ import pytest
 from swarmforage.config import ConfigError, SimConfig
 from swarmforage.experiments import registry
 from swarmforage.experiments.algorithms import algorithm_overrides, display_name
+from swarmforage.experiments.claims import claims_of
 from swarmforage.experiments.base import (Experiment, GridOptions, GridPoint, canonical_json, config_key, run_key,
                                           run_seed)
 from swarmforage.experiments.user import load_user_experiment, user_experiment
@@ -113,7 +114,7 @@ def test_registry_is_complete():
         assert e.name == name
         assert e.default_reps == 30
         assert callable(e.grid) and callable(e.table) and callable(e.plot) and callable(e.run)
-        assert e.figure and e.claims
+        assert e.figure and claims_of(e.name)
         assert e.specs(GridOptions(quick=True, reps=1))
     assert registry.get("robustness").namespace == "foraging"
     with pytest.raises(ConfigError, match="must be one of"):
@@ -179,3 +180,18 @@ def test_user_experiment_errors(change, match):
     data.update(change)
     with pytest.raises(ConfigError, match=match):
         user_experiment(data).specs()
+
+
+def test_profile_is_a_grid_option_paper_by_default():
+    e = registry.get("foraging")
+    paper = e.specs(GridOptions(reps=1, worlds=("One50m",)))
+    assert [s.run_key for s in paper] == [s.run_key for s in e.specs(GridOptions(reps=1, worlds=("One50m",),
+                                                                                 profile="paper"))]
+    original = e.specs(GridOptions(reps=1, worlds=("One50m",), profile="original"))
+    assert not {s.config_key for s in paper} & {s.config_key for s in original}
+    assert {json.loads(s.config_json)["profile"] for s in original} == {"original"}
+    assert {json.loads(s.config_json)["comm"]["alpha"] for s in original} == {0.1039}
+    v1d = registry.get("vision-1d").points(GridOptions(quick=True, profile="original"))
+    assert {p.config["rule"] for p in v1d} == {"original"}
+    with pytest.raises(ConfigError, match="--profile"):
+        GridOptions(profile="theirs")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 
 import pytest
@@ -11,6 +12,7 @@ from .experiments_fakes import stored
 from swarmforage.config import ConfigError
 from swarmforage.experiments import registry
 from swarmforage.experiments.stats import mean_ci, rank_average, summarise_times
+from swarmforage.experiments.tables import select_runs
 
 T_975_2 = 4.302652729749462  # Student t quantile 0.975 with 2 degrees of freedom (scipy.stats.t.ppf)
 T_975_1 = 12.706204736174694  # ... with 1 degree of freedom
@@ -145,12 +147,18 @@ def test_scalability_efficiency_and_relative_efficiency():
     assert rows[(1,)]["E_r"] == pytest.approx(1.0)
     assert rows[(4,)]["E_n"] == pytest.approx(180 / (4 * 300.0))
     assert rows[(4,)]["E_r"] == pytest.approx((180 / 1200.0) / e1)  # = 0.8333...
-    assert rows[(4,)]["E_r_low"] == pytest.approx(rows[(4,)]["E_r"])  # identical runs: zero-width CI
+    # delta method on the log scale: n = 4 has identical runs (se 0); E_1's runs 900, 1100 s give
+    # se = sd/sqrt(2) = 100 s on a mean of 1000 s, so se(ln E_r) = 0.1 and the bounds are E_r exp(-/+ z 0.1)
+    assert rows[(4,)]["E_r_low"] == pytest.approx(rows[(4,)]["E_r"] * math.exp(-1.959964 * 0.1), rel=1e-5)
+    assert rows[(4,)]["E_r_bound"] is None and rows[(9,)]["E_r_bound"] == "<="  # censored n = 9: E_r an upper bound
     assert (rows[(9,)]["censored"], rows[(9,)]["mean_t_tp"]) == (1, 300.0)  # (100 + 500) / 2
     assert rows[(9,)]["E_r"] == pytest.approx((180 / (9 * 300.0)) / e1)
     # CI of E_n from the CI of the mean t_tp through t -> tp/(n t): bounds swap
     half = T_975_1 * math.sqrt(2 * 200.0**2) / math.sqrt(2)  # n = 9: values 100, 500 -> s = 282.8
-    assert rows[(9,)]["E_r_low"] == pytest.approx((180 / (9 * (300.0 + half))) / e1)
+    assert rows[(9,)]["E_n_low"] == pytest.approx(180 / (9 * (300.0 + half)))
+    # E_r: se(ln) from both means, n = 9 (se 200 s on 300 s) and n = 1 (100 s on 1000 s)
+    rel = math.hypot(200.0 / 300.0, 100.0 / 1000.0)
+    assert rows[(9,)]["E_r_low"] == pytest.approx(rows[(9,)]["E_r"] * math.exp(-1.959964 * rel), rel=1e-5)
 
 
 def test_vision_foraging_is_normalised_by_rw_perfect_vision_at_40_hz():
@@ -194,3 +202,21 @@ def test_table_json_has_every_part():
     assert set(d["parts"]) == {"per_world"}
     assert len(d["parts"]["per_world"]["rows"]) == 4
     assert d["notes"]
+
+
+def test_a_finished_run_stored_without_t_90_is_timed_from_its_picks(tmp_path):
+    """stop_fraction 0.5 of 4 targets: the run ends at the 2nd pick; stored as t_90 = None, censored = False."""
+    from swarmforage.store import NewRun, open_store
+
+    e = registry.get("foraging")
+    rows = []
+    for rep, picks in enumerate(([5.0, None, 2.0, 9.0], [1.0, 3.0, None, None])):
+        result = {"censored": False, "config": {"run": {"stop_fraction": 0.5}}, "pick_times": picks, "t_90": None}
+        rows.append(NewRun(f"k{rep}", "foraging", json.dumps({"world": "One50m", "algorithm": "rw"}), rep, "ck", "{}",
+                           rep, None, 9.0, False, json.dumps(result, sort_keys=True), "test"))
+    with open_store(tmp_path / "s.sqlite") as st:
+        st.add(rows)
+        runs = select_runs(e, st, None)
+    assert sorted(r.t_90 for r in runs) == [3.0, 5.0]  # the 2nd pick of each
+    row = e.table(runs).part("per_world").rows[0]
+    assert (row["runs"], row["censored"], row["mean_t90"]) == (2, 0, 4.0)

@@ -30,6 +30,8 @@ def _grid_options(p: argparse.ArgumentParser, selection: bool = False) -> None:
                    help=f"{what}comma-separated algorithm labels: rw, n0q1, n100q40, alns, nXqY (default: the experiment's)")
     p.add_argument("--quick", action="store_true", help=f"{what}the quick variant (fewer reps, coarser grid, shorter time limit)")
     p.add_argument("--max-time", type=float, default=None, metavar="S", help=f"{what}simulated seconds before a run is censored")
+    p.add_argument("--profile", default="paper", choices=("paper", "original"),
+                   help=f"{what}the switches runs start from: paper (the study's text, default) or original (its code)")
 
 
 def _executor_options(p: argparse.ArgumentParser) -> None:
@@ -48,14 +50,20 @@ def _split(text: str | None) -> tuple[str, ...] | None:
 
 def _options(args: argparse.Namespace):
     from ..experiments.base import GridOptions
+    from ..experiments.registry import names
+
+    if args.profile != "paper" and getattr(args, "name", None) not in names():
+        raise ConfigError("--profile", args.profile, "applies to the study's experiments; a user experiment sets "
+                                                     "profile in its TOML's [base]")
 
     return GridOptions(reps=args.reps, worlds=_split(args.worlds), algorithms=_split(args.algorithms),
-                       quick=args.quick, max_time=args.max_time)
+                       quick=args.quick, max_time=args.max_time, profile=args.profile)
 
 
 def _selection(args: argparse.Namespace):
     """Grid options for table/plot, or ``None`` (all stored runs) when none was given."""
-    given = any(getattr(args, k) is not None for k in ("reps", "worlds", "algorithms", "max_time")) or args.quick
+    given = (any(getattr(args, k) is not None for k in ("reps", "worlds", "algorithms", "max_time")) or args.quick
+             or args.profile != "paper")
     return _options(args) if given else None
 
 
@@ -171,6 +179,19 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_ledger_convert(args: argparse.Namespace) -> int:
+    from ..store import convert_ledger
+
+    def progress(done: int, total: int) -> None:
+        print(f"ledger convert: {done}/{total} runs", file=sys.stderr)
+
+    n = convert_ledger(args.old, args.new, progress=progress)
+    old, new = Path(args.old).stat().st_size, Path(args.new).stat().st_size
+    print(f"converted {n} runs: {args.old} ({old / 1e6:.1f} MB) -> {args.new} ({new / 1e6:.1f} MB), every row "
+          "checked identical", file=sys.stderr)
+    return 0
+
+
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from ..experiments.registry import names
     from ..experiments.reproduce import reproduce
@@ -181,7 +202,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
             if n not in names():
                 raise ConfigError("--experiments", n, "must be among " + ", ".join(names()))
     path = reproduce(args.out, _executor_factory(args), quick=args.quick, store=args.store, experiments=chosen,
-                     progress=ProgressPrinter(), reps=args.reps, max_time=args.max_time)
+                     progress=ProgressPrinter(), reps=args.reps, max_time=args.max_time,
+                     profiles=_split(args.profiles) or ())
     print(f"wrote {path}", file=sys.stderr)
     return 0
 
@@ -250,6 +272,16 @@ def register(subparsers) -> None:
     p.add_argument("--experiment", default=None, help="only this experiment's runs (its store namespace)")
     p.set_defaults(handler=_cmd_export)
 
+    p = subparsers.add_parser("ledger", help="ledger maintenance: convert an older ledger to the current schema")
+    sub = p.add_subparsers(dest="ledger_command", metavar="ACTION")
+    sub.required = True
+    c = sub.add_parser("convert", help="copy a ledger (schema 1 or 2) into a new schema-2 file, checking every row",
+                       description="Copies every run of OLD into the new file NEW (which must not exist) in the "
+                                   "current compact schema, then checks every row reads back identical.")
+    c.add_argument("old", metavar="OLD")
+    c.add_argument("new", metavar="NEW")
+    c.set_defaults(handler=_cmd_ledger_convert)
+
     p = subparsers.add_parser("reproduce", help="run every experiment, write figures, tables and a report")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--quick", action="store_true", help="the quick variant of every experiment (< 20 min on 2 cores)")
@@ -258,6 +290,8 @@ def register(subparsers) -> None:
                    help="simulated seconds per run for every experiment (default: each experiment's)")
     p.add_argument("--store", default=None, help="ledger (default OUT/results.sqlite)")
     p.add_argument("--experiments", default=None, metavar="E1,E2", help="only these experiments")
+    p.add_argument("--profiles", default="paper", metavar="P1,P2",
+                   help="profiles to run and report side by side: paper, original or paper,original (default paper)")
     _executor_options(p)
     p.set_defaults(handler=_cmd_reproduce)
 
