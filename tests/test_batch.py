@@ -40,6 +40,7 @@ def test_sweep_frame_has_a_row_per_run_matching_simulate(tmp_path):
     with open_store(store) as s:
         assert s.count() == before
         assert len(runs_frame(s)) == before
+        assert s.to_pandas("sweep").equals(runs_frame(s, "sweep"))
     assert df2.equals(df)
 
 

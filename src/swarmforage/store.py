@@ -458,6 +458,13 @@ class Store:
     def meta(self) -> dict[str, str]:
         return dict(self._con.execute("SELECT key, value FROM meta"))
 
+    def to_pandas(self, experiment: str | None = None):
+        """Every stored run (of ``experiment``, or all) as a pandas DataFrame, one row per run,
+        flattened as :func:`swarmforage.sweep` does (:func:`swarmforage.batch.runs_frame`)."""
+        from .batch import runs_frame
+
+        return runs_frame(self, experiment)
+
 
 class _StoreV1(Store):
     """A version-1 ledger (one row per run, everything as JSON text), read-only: same reading API."""
