@@ -65,21 +65,10 @@ def atomic_write(path: str | os.PathLike, write: Callable[[IO], None], binary: b
     :class:`OutputError` (an ``OSError`` naming the file). The result is readable by others
     (0644), unlike ``mkstemp``'s 0600, so caches and recordings can be shared.
     """
-    path = Path(path)
-    fd, tmp = _make_temp(path)
-    try:
-        with os.fdopen(fd, "wb" if binary else "w", **({} if binary else {"newline": ""})) as fh:
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb" if binary else "w", **({} if binary else {"newline": ""})) as fh:
             write(fh)
-        _commit(tmp, path)
-    except OSError as exc:
-        _remove(tmp)
-        if isinstance(exc, OutputError):
-            raise
-        raise OutputError(path, _reason(exc)) from None
-    except BaseException:
-        _remove(tmp)
-        raise
-    return path
+    return Path(path)
 
 
 @contextlib.contextmanager
