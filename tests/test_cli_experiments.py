@@ -92,13 +92,13 @@ def swept(tmp_path_factory):
     first = _start(args + ["--store", "s.sqlite"], d)  # Ctrl-C: SIGINT to the whole process group
     _wait_rows(first, store, 1)
     os.killpg(first.pid, signal.SIGINT)
-    _, err_int = first.communicate(timeout=60)
+    _, err_int = first.communicate(timeout=300)  # a hang guard: cold workers under load take long to stop
     after_int = _count(store)
 
     second = _start(args + ["--store", "s.sqlite"], d)  # kill -9 mid-way
     _wait_rows(second, store, after_int + 1)  # its first batch is written
     os.killpg(second.pid, signal.SIGKILL)
-    second.wait(timeout=60)
+    second.wait(timeout=300)
     after_kill = _count(store)
 
     third = _start(args + ["--store", "s.sqlite"], d)
