@@ -13,7 +13,7 @@ from .simulation import Simulation, simulate
 from .version import __version__
 
 __all__ = ["SimConfig", "ConfigError", "RunResult", "simulate", "Simulation", "register_controller",
-           "Controller", "sweep", "__version__"]
+           "Controller", "sweep", "register_metric", "register_reporter", "Collect", "__version__"]
 
 
 def __getattr__(name):  # lazy: the viewers import matplotlib, the controllers numba, the batch API pandas
@@ -25,6 +25,14 @@ def __getattr__(name):  # lazy: the viewers import matplotlib, the controllers n
         from .batch import sweep
 
         return sweep
+    if name == "register_metric":
+        from .metrics import register_metric
+
+        return register_metric
+    if name in ("register_reporter", "Collect"):
+        from . import collect
+
+        return getattr(collect, name)
     if name in ("register_controller", "Controller", "load_controller"):
         from . import controllers
 

@@ -29,6 +29,7 @@ swarmforage's own run function and never re-execute the caller).
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 import sys
 import tempfile
@@ -77,15 +78,22 @@ def result_row(result: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def runs_frame(store, experiment: str | None = None):
-    """Every stored run (of ``experiment``, or all) as a DataFrame: labels, rep, keys, :func:`result_row`."""
+    """Every stored run (of ``experiment``, or all) as a DataFrame: labels, rep, keys, :func:`result_row`,
+    then one column per stored custom metric (:mod:`swarmforage.metrics`; NaN where a run lacks it)."""
     import pandas as pd
 
     names = [experiment] if experiment is not None else store.experiments()
+    metrics = store.metrics(experiment)
+    metric_names = sorted({m for values in metrics.values() for m in values})
     rows = []
     for name in names:
         for run in store.runs(name, with_results=True):
             row: dict[str, Any] = {"experiment": run.experiment, **run.labels, "rep": run.rep, "run_key": run.run_key}
             row.update(result_row(run.result or {}))
+            values = metrics.get(run.run_key, {})
+            for m in metric_names:
+                v = values.get(m)
+                row[m] = math.nan if v is None else v
             rows.append(row)
     return pd.DataFrame(rows)
 
@@ -113,7 +121,8 @@ def _caller_hidden_from_spawn() -> Iterator[None]:
 
 def sweep(base: SimConfig, axes: Mapping[str, list], reps: int = 3, *, workers: int | None = None,
           store: str | Path | None = None, executor: str = "local", scheduler: str | None = None,
-          name: str = "sweep", max_time: float | None = None, progress: bool = True):
+          name: str = "sweep", max_time: float | None = None, progress: bool = True, collect=None,
+          metrics=None):
     """Run ``reps`` repetitions of every point of the grid ``axes`` over ``base``; one DataFrame row per run.
 
     Parameters
@@ -128,6 +137,12 @@ def sweep(base: SimConfig, axes: Mapping[str, list], reps: int = 3, *, workers: 
     name : the experiment name, which is the seed namespace and the ledger's ``experiment``.
     max_time : override ``run.max_time`` (s) of every point.
     progress : show a progress bar (``tqdm.auto``: a widget in Jupyter).
+    collect : per-step data of every run (an int k = every k steps with the built-in reporters, or a
+        :class:`swarmforage.collect.Collect`), stored beside the runs. With ``collect``, ``sweep``
+        returns ``(runs, collected)``: ``collected`` is the long DataFrame of every run's samples
+        with its ``run_key``, labels, ``rep`` and ``seed`` (as ``Store.collected()`` reads it).
+    metrics : names of registered metrics (:func:`swarmforage.register_metric`) to compute for each
+        run, as columns; default every registered metric.
     """
     from .executors import make_executor
     from .experiments.base import GridOptions
@@ -139,8 +154,17 @@ def sweep(base: SimConfig, axes: Mapping[str, list], reps: int = 3, *, workers: 
         raise ConfigError("base", type(base).__name__, "must be a SimConfig")
     if not isinstance(axes, Mapping) or not axes:
         raise ConfigError("axes", axes, "must map at least one axis (world, algorithm or section.field) to values")
+    from .collect import as_collect
+    from .experiments.runners import SimulationWithExtras
+    from .metrics import METRICS, get_metric
+
+    collect = as_collect(collect)
+    metric_names = list(METRICS) if metrics is None else [metrics] if isinstance(metrics, str) else list(metrics)
+    functions = [(m, get_metric(m)) for m in metric_names]
     experiment = user_experiment({"experiment": {"name": name, "reps": reps}, "base": base.to_dict(),
                                   "axes": {k: list(v) for k, v in axes.items()}}, source="sweep()")
+    if collect is not None or functions:
+        experiment = dataclasses.replace(experiment, run=SimulationWithExtras(collect, functions))
     options = GridOptions(max_time=max_time)
     runner = make_executor(executor, workers, scheduler)
     with contextlib.ExitStack() as stack:
@@ -169,6 +193,10 @@ def sweep(base: SimConfig, axes: Mapping[str, list], reps: int = 3, *, workers: 
             raise RuntimeError(f"{outcome.failed} runs failed (not stored): " + "; ".join(outcome.errors))
         keys = {s.run_key for s in experiment.specs(options)}
         frame = runs_frame(ledger, experiment.namespace)
+        collected = ledger.collected(experiment.namespace, keys) if collect is not None else None
     frame = frame[frame["run_key"].isin(keys)]
     sort = [k for k in axes] + ["rep"]
-    return frame.sort_values(sort, kind="stable").reset_index(drop=True)
+    frame = frame.sort_values(sort, kind="stable").reset_index(drop=True)
+    if collected is not None:
+        return frame, collected
+    return frame

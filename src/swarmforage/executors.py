@@ -75,6 +75,7 @@ class Outcome:
     run_key: str
     result_json: str | None
     error: str | None = None
+    extras: dict | None = None  # what a run function returned beside its result (per-step data, metrics)
 
 
 def run_chunk(run: Callable[[str, int], str], items: Sequence[RunItem]) -> list[Outcome]:
@@ -82,7 +83,9 @@ def run_chunk(run: Callable[[str, int], str], items: Sequence[RunItem]) -> list[
     out = []
     for item in items:
         try:
-            out.append(Outcome(item.run_key, run(item.config_json, item.seed)))
+            value = run(item.config_json, item.seed)  # result JSON, or (result JSON, extras)
+            out.append(Outcome(item.run_key, value[0], extras=value[1]) if isinstance(value, tuple)
+                       else Outcome(item.run_key, value))
         except Exception as exc:  # reported by the coordinator; the run is retried on the next sweep
             last = traceback.extract_tb(exc.__traceback__)[-1:]
             where = f" ({last[0].filename}:{last[0].lineno})" if last else ""

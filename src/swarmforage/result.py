@@ -45,6 +45,7 @@ class RunResult:
     config: SimConfig
     version: str
     recording: Any = field(default=None, repr=False)  # swarmforage.recording.Recording or None
+    collected: Any = field(default=None, repr=False)  # pandas DataFrame of per-step data (swarmforage.collect) or None
 
     @property
     def time_metric(self) -> str:

@@ -126,7 +126,7 @@ class Simulation:
     """
 
     def __init__(self, config: SimConfig, seed: int, *, routes: np.ndarray | None = None, backend=None,
-                 prepare_progress=None):
+                 prepare_progress=None, collect=None):
         if not isinstance(config, SimConfig):
             raise ConfigError("config", type(config).__name__, "must be a SimConfig")
         from .controllers import get_controller
@@ -142,6 +142,12 @@ class Simulation:
             prepared = self.controller.prepare(config, **options)
         self.backend = backend or NumbaBackend()
         self._run = self.backend.prepare(config, self.seed, self.controller, prepared)
+        self._collector = None
+        if collect is not None:  # per-step data (swarmforage.collect): sampled at step 0 and every k steps
+            from .collect import Collector, as_collect
+
+            self._collector = Collector(as_collect(collect), self)
+            self._collector.sample(self)
 
     # -- running ----------------------------------------------------------------
     @property
@@ -167,7 +173,25 @@ class Simulation:
         if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 0:
             raise ConfigError("steps", steps, "must be an integer >= 0")
         k0 = self.step_count
-        return self.backend.advance(self._run, min(self.max_steps, k0 + int(steps))) - k0
+        limit = min(self.max_steps, k0 + int(steps))
+        c = self._collector
+        if c is None:
+            return self.backend.advance(self._run, limit) - k0
+        # stop at every multiple of c.every on the way (the kernel's result does not depend on the chunks)
+        k = k0
+        while k < limit:
+            k = self.backend.advance(self._run, min(limit, (k // c.every + 1) * c.every))
+            if k % c.every == 0 or self.done:
+                c.sample(self)
+            if self.done:
+                break
+        return k - k0
+
+    @property
+    def collected(self):
+        """The per-step data collected so far (``collect=`` given) as a long DataFrame
+        (:data:`swarmforage.collect.COLUMNS`), else ``None``."""
+        return None if self._collector is None else self._collector.frame()
 
     def override(self, robots, decision: int = DRIVE, heading: float | None = None) -> None:
         """Replace the decision of ``robots`` in the next step (the hook of an RL environment).
@@ -259,6 +283,11 @@ class Simulation:
         return self._run.picked_count
 
     @property
+    def delivered_count(self) -> int:
+        """Targets delivered to the nest so far."""
+        return int(self._run.st.tallies.counters[2])  # engine.state.DELIVERED
+
+    @property
     def targets(self) -> np.ndarray:
         """(T, 2) m."""
         return _readonly(self._run.pr.world.targets)
@@ -273,7 +302,7 @@ class Simulation:
 
 def simulate(config: SimConfig, seed: int, *, record_every: float | None = None,
              progress: Callable[[Progress], None] | None = None, progress_every: float = 50.0,
-             routes: np.ndarray | None = None, backend=None) -> RunResult:
+             routes: np.ndarray | None = None, backend=None, collect=None) -> RunResult:
     """Run one simulation to its stopping rule (SPEC §6): a loop over :class:`Simulation`.
 
     Parameters
@@ -287,6 +316,8 @@ def simulate(config: SimConfig, seed: int, *, record_every: float | None = None,
         :mod:`swarmforage.planning`). When omitted, the controller's preparation step plans
         them (ALNS, cached on disk) before the run starts.
     backend : the backend (default :class:`NumbaBackend`).
+    collect : per-step data: every this many steps (int), or a :class:`swarmforage.collect.Collect`;
+        the long DataFrame is ``result.collected`` (not part of the result's JSON, which is unchanged).
     """
     if not isinstance(config, SimConfig):
         raise ConfigError("config", type(config).__name__, "must be a SimConfig")
@@ -294,7 +325,7 @@ def simulate(config: SimConfig, seed: int, *, record_every: float | None = None,
     if record_every is not None:
         if not (isinstance(record_every, (int, float)) and record_every > 0 and math.isfinite(record_every)):
             raise ConfigError("record_every", record_every, "must be a positive number of seconds")
-    sim = Simulation(config, seed, routes=routes, backend=backend)
+    sim = Simulation(config, seed, routes=routes, backend=backend, collect=collect)
     dt = config.run.dt
     chunk = sim.max_steps
     if record_every is not None:
@@ -318,7 +349,12 @@ def simulate(config: SimConfig, seed: int, *, record_every: float | None = None,
         if done:
             break
     recording = _recording(sim, frames) if frames else None
-    return sim.result(recording)
+    result = sim.result(recording)
+    if collect is not None:
+        import dataclasses
+
+        result = dataclasses.replace(result, collected=sim.collected)
+    return result
 
 
 def _recording(sim: Simulation, frames: list[tuple]):

@@ -32,6 +32,17 @@ Schema version 2 (``PRAGMA application_id`` = :data:`APPLICATION_ID`, ``PRAGMA u
          layout INTEGER,                      -- -> layouts; NULL: result is zlib-compressed JSON text
          result BLOB)                         -- packed result (see result_packing)
     meta(key TEXT PRIMARY KEY, value TEXT)    -- app, schema_version, created_at, created_by[, converted_from]
+    collected(run_key TEXT PRIMARY KEY,       -- per-step data of a run (swarmforage.collect), when asked for
+              data BLOB)                      --   zlib JSON of the long columns (collect.encode_collected)
+    metrics(run_key TEXT, name TEXT,          -- end-of-run custom metrics (swarmforage.metrics)
+            value REAL,                       --   NULL when the metric gave None or a non-finite number
+            PRIMARY KEY (run_key, name))
+
+``collected`` and ``metrics`` were added to schema 2 later: they are optional tables
+(:data:`EXTRA_TABLES`), created by a writable :func:`open_store` when missing, so older
+version-2 ledgers gain them on their next write and read as having none before that (no
+version bump: nothing of the existing tables changed, and every reader of version 2 works on
+both).
 
 :data:`RUN_COLUMNS` are the columns of a run as :meth:`Store.rows` and :func:`export_runs` give
 them (version 1's table, rebuilt exactly). A version-1 ledger (swarmforage before schema 2)
@@ -62,7 +73,7 @@ from .config import ConfigError
 from .result_packing import compress_text, decompress_text, pack, unpack
 
 __all__ = ["APPLICATION_ID", "SCHEMA_VERSION", "READABLE_VERSIONS", "RUN_COLUMNS", "EXPORT_FORMATS", "StoredRun",
-           "NewRun", "Store", "open_store", "export_runs", "convert_ledger"]
+           "NewRun", "Store", "open_store", "export_runs", "export_collected", "convert_ledger", "EXTRA_TABLES"]
 
 #: ``PRAGMA application_id`` of a swarmforage store: the ASCII bytes "SWFR".
 APPLICATION_ID = 0x53574652
@@ -102,6 +113,13 @@ CREATE TABLE runs (
 );
 """
 
+#: Optional tables of schema 2, created when missing (see the module docstring).
+EXTRA_TABLES = """
+CREATE TABLE IF NOT EXISTS collected (run_key TEXT PRIMARY KEY, data BLOB NOT NULL);
+CREATE TABLE IF NOT EXISTS metrics (run_key TEXT NOT NULL, name TEXT NOT NULL, value REAL,
+                                    PRIMARY KEY (run_key, name));
+"""
+
 #: Page size (bytes) of new ledgers.
 PAGE_SIZE = 32768
 _SQLITE_MAGIC = b"SQLite format 3\x00"
@@ -127,6 +145,8 @@ class NewRun:
     censored: bool
     result_json: str
     code_version: str
+    collected: bytes | None = None  # per-step data (swarmforage.collect.encode_collected), if collected
+    metrics: dict[str, float | None] | None = None  # custom metrics (swarmforage.metrics), if any
 
 
 @dataclass(frozen=True)
@@ -324,6 +344,10 @@ class Store:
                 "INSERT OR IGNORE INTO runs (run_key, point, rep, seed, t_90, t_end, censored, code_version, "
                 "finished_at, layout, result) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", rows)
             added = self._con.total_changes - inserted
+            self._con.executemany("INSERT OR IGNORE INTO collected (run_key, data) VALUES (?, ?)",
+                                  [(r.run_key, r.collected) for r, _ in runs if r.collected is not None])
+            self._con.executemany("INSERT OR IGNORE INTO metrics (run_key, name, value) VALUES (?, ?, ?)",
+                                  [(r.run_key, k, v) for r, _ in runs if r.metrics for k, v in r.metrics.items()])
         except BaseException:
             self._con.execute("ROLLBACK")
             self._points.clear()  # ids handed out inside the rolled-back transaction are gone
@@ -458,6 +482,46 @@ class Store:
     def meta(self) -> dict[str, str]:
         return dict(self._con.execute("SELECT key, value FROM meta"))
 
+    def _has_table(self, name: str) -> bool:
+        return self._con.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = ?", (name,)).fetchone() \
+            is not None
+
+    def metrics(self, experiment: str | None = None) -> dict[str, dict[str, float | None]]:
+        """``{run_key: {metric: value}}`` of the stored custom metrics (of one experiment's runs when given)."""
+        if not self._has_table("metrics"):
+            return {}
+        keys = self.keys(experiment) if experiment is not None else None
+        out: dict[str, dict[str, float | None]] = {}
+        for key, name, value in self._con.execute("SELECT run_key, name, value FROM metrics ORDER BY run_key, name"):
+            if keys is None or key in keys:
+                out.setdefault(key, {})[name] = value
+        return out
+
+    def collected(self, experiment: str | None = None, run_keys: Iterable[str] | None = None):
+        """The stored per-step data as one long DataFrame: ``run_key``, ``experiment``, the label
+        columns, ``rep``, ``seed``, then :data:`swarmforage.collect.COLUMNS`; ordered by run_key and step."""
+        import pandas as pd
+
+        from .collect import COLUMNS, decode_collected, frame_from_columns
+
+        wanted = None if run_keys is None else set(run_keys)
+        frames = []
+        if self._has_table("collected"):
+            blobs = dict(self._con.execute("SELECT run_key, data FROM collected"))
+            names = [experiment] if experiment is not None else self.experiments()
+            for name in names:
+                for run in self.runs(name):
+                    if run.run_key in blobs and (wanted is None or run.run_key in wanted):
+                        f = frame_from_columns(decode_collected(blobs[run.run_key]))
+                        head = {"run_key": run.run_key, "experiment": run.experiment, **run.labels,
+                                "rep": run.rep, "seed": run.seed}
+                        frames.append(f.assign(**head)[list(head) + list(COLUMNS)])
+        if not frames:
+            return pd.DataFrame(columns=["run_key", "experiment", "rep", "seed", *COLUMNS])
+        out = pd.concat(frames, ignore_index=True)
+        out["reporter"] = out["reporter"].astype("category")
+        return out
+
     def to_pandas(self, experiment: str | None = None):
         """Every stored run (of ``experiment``, or all) as a pandas DataFrame, one row per run,
         flattened as :func:`swarmforage.sweep` does (:func:`swarmforage.batch.runs_frame`)."""
@@ -494,6 +558,9 @@ class _StoreV1(Store):
         return [StoredRun(run_key=row[0], experiment=row[1], labels=json.loads(row[2]), rep=row[3], seed=row[4],
                           config_key=row[5], t_90=row[6], t_end=row[7], censored=bool(row[8]),
                           result=json.loads(row[9]) if with_results else None) for row in cur]
+
+    def _has_table(self, name: str) -> bool:
+        return False  # version 1 has neither collected data nor metrics
 
     def rows(self, experiment: str | None = None) -> Iterator[dict[str, Any]]:
         where, args = ("WHERE experiment = ?", (experiment,)) if experiment else ("", ())
@@ -554,6 +621,8 @@ def open_store(path: str | Path, readonly: bool = False) -> Store:
             con.executemany("INSERT INTO meta (key, value) VALUES (?, ?)",
                             [("app", "swarmforage"), ("schema_version", str(SCHEMA_VERSION)),
                              ("created_at", _utc_now()), ("created_by", code_version())])
+        for statement in filter(str.strip, EXTRA_TABLES.split(";")):
+            con.execute(statement)
         con.execute("COMMIT")
     except sqlite3.OperationalError as exc:
         con.close()
@@ -595,7 +664,8 @@ def convert_ledger(source: str | Path, target: str | Path, batch: int = 2000,
                 done = 0
                 pending: list[tuple[NewRun, str]] = []
                 for row in src.rows():
-                    pending.append((NewRun(**{k: row[k] for k in NewRun.__dataclass_fields__}), row["finished_at"]))
+                    pending.append((NewRun(**{k: row[k] for k in NewRun.__dataclass_fields__ if k in row}),
+                                    row["finished_at"]))
                     if len(pending) >= batch:
                         done += dst._insert(pending)
                         pending.clear()
@@ -604,6 +674,13 @@ def convert_ledger(source: str | Path, target: str | Path, batch: int = 2000,
                 done += dst._insert(pending)
                 if progress:
                     progress(done, total)
+                if src._has_table("collected"):  # per-step data and metrics travel as they are
+                    dst._con.execute("BEGIN IMMEDIATE")
+                    dst._con.executemany("INSERT OR IGNORE INTO collected (run_key, data) VALUES (?, ?)",
+                                         src._con.execute("SELECT run_key, data FROM collected"))
+                    dst._con.executemany("INSERT OR IGNORE INTO metrics (run_key, name, value) VALUES (?, ?, ?)",
+                                         src._con.execute("SELECT run_key, name, value FROM metrics"))
+                    dst._con.execute("COMMIT")
                 mismatch = next((a["run_key"] for a, b in zip(src.rows(), dst.rows()) if a != b), None)
                 if done != total or dst.count() != total or mismatch is not None:
                     raise ConfigError("OLD", str(source), f"did not convert identically (run {mismatch}, "
@@ -649,3 +726,19 @@ def export_runs(store: Store, path: str | Path, fmt: str = "parquet", experiment
 
         pcsv.write_csv(table, out)
     return len(rows)
+
+
+def export_collected(store: Store, path: str | Path, fmt: str = "parquet", experiment: str | None = None) -> int:
+    """Write the stored per-step data (:meth:`Store.collected`) to Parquet or CSV; returns the row count."""
+    if fmt not in EXPORT_FORMATS:
+        raise ConfigError("--format", fmt, "must be one of " + ", ".join(EXPORT_FORMATS))
+    out = Path(path)
+    if not out.parent.exists():
+        raise ConfigError("--out", str(path), f"folder {out.parent} does not exist")
+    frame = store.collected(experiment)
+    frame["reporter"] = frame["reporter"].astype(str)
+    if fmt == "parquet":
+        frame.to_parquet(out, index=False)
+    else:
+        frame.to_csv(out, index=False)
+    return len(frame)

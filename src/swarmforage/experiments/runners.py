@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import json
 
-__all__ = ["run_simulation", "warm_simulation"]
+__all__ = ["run_simulation", "warm_simulation", "SimulationWithExtras"]
 
 
 def run_simulation(config_json: str, seed: int) -> str:
@@ -26,3 +26,48 @@ def warm_simulation() -> None:
     from ..config import SimConfig
 
     simulate(SimConfig().replace(swarm={"n_robots": 2}, run={"max_time": 1.0}), 0)
+
+
+class SimulationWithExtras:
+    """A run function that also collects per-step data and computes custom metrics in the worker.
+
+    ``run(config_json, seed) -> (result_json, extras)``: ``result_json`` is exactly
+    :func:`run_simulation`'s (collection never changes a result); ``extras`` holds
+    ``"collected"`` (:func:`swarmforage.collect.encode_collected` bytes) and/or ``"metrics"``
+    (``{name: float | None}``). The collection spec and metric functions travel by value
+    (cloudpickle), so functions defined in a notebook reach spawned and Dask workers.
+    """
+
+    def __init__(self, collect=None, metrics=()):
+        import cloudpickle
+
+        self.payload = cloudpickle.dumps((collect, list(metrics)))
+        self._loaded = None
+
+    def __getstate__(self):
+        return {"payload": self.payload}
+
+    def __setstate__(self, state):
+        self.payload = state["payload"]
+        self._loaded = None
+
+    def __call__(self, config_json: str, seed: int):
+        import pickle
+
+        from .. import simulate
+        from ..config import SimConfig
+        from ..metrics import compute_metrics
+
+        if self._loaded is None:
+            self._loaded = pickle.loads(self.payload)
+        collect, metrics = self._loaded
+        config = SimConfig.from_dict(json.loads(config_json))
+        result = simulate(config, int(seed), collect=collect)
+        extras = {}
+        if collect is not None:
+            from ..collect import columns_from_frame, encode_collected
+
+            extras["collected"] = encode_collected(columns_from_frame(result.collected, config.run.dt))
+        if metrics:
+            extras["metrics"] = compute_metrics(result, metrics)
+        return result.to_json(), extras

@@ -85,13 +85,19 @@ def chunk_size_for(pending: int, workers: int, max_chunk: int = 16) -> int:
     return max(1, min(max_chunk, math.ceil(pending / (16 * max(1, workers)))))
 
 
-def stored_run(spec: RunSpec, result_json: str) -> NewRun:
-    """The ledger row of a finished run; t_90, t_end, censored and the version come from the result."""
+def stored_run(spec: RunSpec, result_json: str, extras: dict | None = None) -> NewRun:
+    """The ledger row of a finished run; t_90, t_end, censored and the version come from the result.
+
+    ``extras`` (from a run function such as :class:`~.runners.SimulationWithExtras`) carries
+    the run's per-step data (``"collected"``) and custom metrics (``"metrics"``) beside it.
+    """
     result = json.loads(result_json)
+    extras = extras or {}
     return NewRun(run_key=spec.run_key, experiment=spec.experiment, labels_json=spec.labels_json, rep=spec.rep,
                   config_key=spec.config_key, config_json=spec.config_json, seed=spec.seed,
                   t_90=result.get("t_90"), t_end=result.get("t_end"), censored=bool(result.get("censored", False)),
-                  result_json=result_json, code_version=str(result.get("version") or code_version()))
+                  result_json=result_json, code_version=str(result.get("version") or code_version()),
+                  collected=extras.get("collected"), metrics=extras.get("metrics"))
 
 
 def _chunks(specs: Sequence[RunSpec], size: int) -> Iterator[list[RunItem]]:
@@ -144,7 +150,7 @@ def run_sweep(experiment: Experiment, store: Store, executor: Executor, options:
                     if len(errors) < max_errors:
                         errors.append(f"{by_key[o.run_key].labels_json} rep {by_key[o.run_key].rep}: {o.error}")
                 else:
-                    buffer.append(stored_run(by_key[o.run_key], o.result_json))
+                    buffer.append(stored_run(by_key[o.run_key], o.result_json, o.extras))
             now = time.monotonic()
             if len(buffer) >= flush_rows or now - last_flush >= flush_seconds:
                 flush()

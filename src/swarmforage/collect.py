@@ -1,0 +1,284 @@
+"""Per-step data: named reporters sampled every k steps into a long-format pandas DataFrame.
+
+::
+
+    import swarmforage as sf
+    result = sf.simulate(sf.SimConfig(), seed=7, collect=40)   # every 40 steps = 1 s at dt = 0.025 s
+    df = result.collected                                      # time, step, reporter, robot, value
+    df[df.reporter == "picked"].plot(x="time", y="value")
+
+A **reporter** is a plain function of the running :class:`~swarmforage.simulation.Simulation`
+(its read-only views: ``positions``, ``modes``, ``broadcasts``, ``intensities``,
+``picked_count``, ``delivered_count``, ``time`` …) returning
+
+* a number — one row, ``robot`` = ``<NA>``;
+* a mapping ``{part: number}`` — one row per part, reporter ``"name.part"``;
+* an ``(n,)`` array — one row per robot (``robot`` = 0 … n−1).
+
+Register one by name (:func:`register_reporter`) or pass it in ``Collect(reporters={...})``.
+Reporters only read the swarm, so collecting never changes a result
+(tests/test_collect.py). The built-in reporters (:data:`BUILTIN`):
+
+``picked``, ``delivered``
+    targets picked / delivered to the nest so far.
+``robots.<state>``
+    robots in each state of :data:`~swarmforage.modes.STATE_NAMES`.
+``broadcasting.<signal>``
+    robots broadcasting each signal of :data:`~swarmforage.modes.SIGNAL_NAMES` in the last step.
+``intensity.<signal>``
+    mean over robots of the filtered intensity of each signal at the last closed filter block
+    (the ``I`` of SPEC §4: ``(1/n) Σ_i I_i``, arbitrary intensity units).
+``area``
+    fraction of the arena's 1 m × 1 m cells (``ceil(side)²`` of them) that have held a robot
+    centre at a collection instant so far. It is sampled at the collection rate: at 1 Hz a
+    robot drives at most 0.6 m between samples, less than a cell, so a passed cell is missed
+    only when the path cuts its corner.
+
+**When samples are taken.** ``every = k`` steps: at step 0 (before the first step), at every
+step that is a multiple of k, and at the last step of the run (if it is not one already).
+``time`` is ``step × run.dt`` s, the simulation's clock.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+from .config import ConfigError
+from .modes import SIGNAL_NAMES, STATE_NAMES
+
+__all__ = ["Collect", "Collector", "REPORTERS", "BUILTIN", "register_reporter", "as_collect", "frame_from_columns",
+           "COLUMNS", "columns_from_frame", "encode_collected", "decode_collected"]
+
+#: Columns of a collected DataFrame, in order.
+COLUMNS = ("time", "step", "reporter", "robot", "value")
+#: Cell side (m) of the ``area`` reporter's grid.
+AREA_CELL_M = 1.0
+
+_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_.-]*$")
+
+
+@dataclass(frozen=True)
+class ReporterFactory:
+    """How one run gets its reporter: ``make(sim)`` returns ``fn(sim) -> value`` (fresh state per run)."""
+
+    name: str
+    make: Callable[[Any], Callable[[Any], Any]]
+
+
+def _plain(fn: Callable[[Any], Any]) -> Callable[[Any], Callable[[Any], Any]]:
+    return lambda sim: fn
+
+
+def _area(sim) -> Callable[[Any], float]:
+    side = float(sim.config.world.arena_side)
+    cells = max(1, math.ceil(side / AREA_CELL_M))
+    visited = np.zeros(cells * cells, dtype=bool)
+
+    def area(s) -> float:
+        # arena coordinates are centred: [-side/2, side/2]
+        ij = np.clip(((s.positions + side / 2.0) / AREA_CELL_M).astype(np.int64), 0, cells - 1)
+        visited[ij[:, 0] * cells + ij[:, 1]] = True
+        return float(np.count_nonzero(visited)) / visited.size
+
+    return area
+
+
+def _robots(sim) -> dict[str, int]:
+    counts = np.bincount(sim.modes, minlength=len(STATE_NAMES))
+    return {name: int(counts[k]) for k, name in enumerate(STATE_NAMES)}
+
+
+def _broadcasting(sim) -> dict[str, int]:
+    counts = np.bincount(sim.broadcasts, minlength=len(SIGNAL_NAMES) + 1)
+    return {name: int(counts[k + 1]) for k, name in enumerate(SIGNAL_NAMES)}
+
+
+def _intensity(sim) -> dict[str, float]:
+    means = sim.intensities.mean(axis=0)
+    return {name: float(means[k]) for k, name in enumerate(SIGNAL_NAMES)}
+
+
+#: The built-in reporters, in the order they are reported.
+BUILTIN: tuple[str, ...] = ("picked", "delivered", "robots", "broadcasting", "intensity", "area")
+
+#: Every registered reporter by name (the built-ins use the same door as a user's).
+REPORTERS: dict[str, ReporterFactory] = {
+    "picked": ReporterFactory("picked", _plain(lambda sim: sim.picked_count)),
+    "delivered": ReporterFactory("delivered", _plain(lambda sim: sim.delivered_count)),
+    "robots": ReporterFactory("robots", _plain(_robots)),
+    "broadcasting": ReporterFactory("broadcasting", _plain(_broadcasting)),
+    "intensity": ReporterFactory("intensity", _plain(_intensity)),
+    "area": ReporterFactory("area", _area),
+}
+
+
+def _check_name(name: Any, field_name: str = "reporter") -> str:
+    if not isinstance(name, str) or not _NAME.match(name):
+        raise ConfigError(field_name, name, "must be a name of letters, digits, '_', '.' or '-' (not starting with a digit)")
+    return name
+
+
+def register_reporter(name: str, fn: Callable[[Any], Any], *, per_run: bool = False) -> None:
+    """Make ``fn`` available to every collection by ``name`` (``Collect(reporters=["name"])``).
+
+    ``fn(sim)`` returns a number, a ``{part: number}`` mapping or an ``(n,)`` array. With
+    ``per_run=True``, ``fn(sim)`` is called once when a run starts and returns the reporter
+    for that run (for reporters that keep state, like ``area``).
+    """
+    _check_name(name)
+    if name in BUILTIN:
+        raise ConfigError("reporter", name, "is a built-in reporter; choose another name")
+    if not callable(fn):
+        raise ConfigError(f"reporter {name}", type(fn).__name__, "must be a function of the simulation")
+    REPORTERS[name] = ReporterFactory(name, fn if per_run else _plain(fn))
+
+
+@dataclass(frozen=True)
+class Collect:
+    """What to collect: ``every`` k steps (int >= 1), the ``reporters`` by name or as ``{name: fn}``.
+
+    ``reporters=None`` means the built-ins (:data:`BUILTIN`); ``extra`` adds to them. A
+    function given here is carried to sweep workers by value (cloudpickle), so it may be
+    defined in a notebook.
+    """
+
+    every: int = 40
+    reporters: tuple[str, ...] | None = None
+    extra: Mapping[str, Callable[[Any], Any]] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if isinstance(self.every, bool) or not isinstance(self.every, (int, np.integer)) or self.every < 1:
+            raise ConfigError("collect.every", self.every, "must be an integer number of steps >= 1")
+        object.__setattr__(self, "every", int(self.every))
+        if self.reporters is not None:
+            names = (self.reporters,) if isinstance(self.reporters, str) else tuple(self.reporters)
+            for name in names:
+                if _check_name(name) not in REPORTERS:
+                    raise ConfigError("collect.reporters", name, "must be one of " + ", ".join(REPORTERS)
+                                      + " (or registered with register_reporter)")
+            object.__setattr__(self, "reporters", names)
+        for name, fn in dict(self.extra).items():
+            _check_name(name)
+            if not callable(fn):
+                raise ConfigError(f"collect.extra.{name}", type(fn).__name__, "must be a function of the simulation")
+        object.__setattr__(self, "extra", dict(self.extra))
+
+    def factories(self) -> list[ReporterFactory]:
+        names = BUILTIN if self.reporters is None else self.reporters
+        out = [REPORTERS[n] for n in names]
+        out += [ReporterFactory(n, _plain(fn)) for n, fn in self.extra.items()]
+        return out
+
+
+def as_collect(value: Any) -> Collect | None:
+    """``None``, an int k (every k steps, built-in reporters) or a :class:`Collect`."""
+    if value is None or isinstance(value, Collect):
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ConfigError("collect", value, "must be a number of steps >= 1 or a swarmforage.collect.Collect")
+    return Collect(every=int(value))
+
+
+class Collector:
+    """Samples the reporters of one run; :meth:`frame` gives the long-format DataFrame."""
+
+    def __init__(self, spec: Collect, sim) -> None:
+        self.spec = spec
+        self.every = spec.every
+        self.dt = float(sim.config.run.dt)
+        self._reporters = [(f.name, f.make(sim)) for f in spec.factories()]
+        self.steps: list[int] = []
+        self.names: list[str] = []
+        self._index: dict[str, int] = {}
+        self.reporter: list[int] = []
+        self.robot: list[int] = []
+        self.value: list[float] = []
+        self.last_step = -1
+
+    def _code(self, name: str) -> int:
+        code = self._index.get(name)
+        if code is None:
+            code = self._index[name] = len(self.names)
+            self.names.append(name)
+        return code
+
+    def sample(self, sim) -> None:
+        """Record every reporter's value now (once per step)."""
+        k = sim.step_count
+        if k == self.last_step:
+            return
+        self.last_step = k
+        steps, rep, rob, val = self.steps, self.reporter, self.robot, self.value
+        for name, fn in self._reporters:
+            out = fn(sim)
+            if isinstance(out, Mapping):
+                for part, v in out.items():
+                    steps.append(k); rep.append(self._code(f"{name}.{part}")); rob.append(-1); val.append(float(v))
+            elif isinstance(out, np.ndarray) and out.ndim == 1:
+                code = self._code(name)
+                m = out.shape[0]
+                steps.extend([k] * m); rep.extend([code] * m); rob.extend(range(m)); val.extend(out.astype(float).tolist())
+            else:
+                try:
+                    v = float(out)
+                except (TypeError, ValueError):
+                    raise ConfigError(f"reporter {name}", type(out).__name__,
+                                      "must return a number, a {part: number} mapping or an (n,) array") from None
+                steps.append(k); rep.append(self._code(name)); rob.append(-1); val.append(v)
+
+    def columns(self) -> dict[str, Any]:
+        """The samples as plain lists (what travels from workers and into the ledger)."""
+        return {"dt": self.dt, "names": list(self.names), "step": self.steps, "reporter": self.reporter,
+                "robot": self.robot, "value": self.value}
+
+    def frame(self):
+        return frame_from_columns(self.columns())
+
+
+def frame_from_columns(cols: Mapping[str, Any]):
+    """The long-format DataFrame of :data:`COLUMNS` from :meth:`Collector.columns`.
+
+    ``reporter`` is categorical, ``robot`` a nullable integer (``<NA>`` for swarm-level values).
+    """
+    import pandas as pd
+
+    step = np.asarray(cols["step"], dtype=np.int64)
+    names = list(cols["names"])
+    robot = pd.array(np.asarray(cols["robot"], dtype=np.int64), dtype="Int64")
+    robot[robot < 0] = pd.NA
+    codes = np.asarray(cols["reporter"], dtype=np.int64)
+    return pd.DataFrame({
+        "time": step * float(cols["dt"]),
+        "step": step,
+        "reporter": pd.Categorical.from_codes(codes, categories=names) if names else pd.Categorical([]),
+        "robot": robot,
+        "value": np.asarray(cols["value"], dtype=np.float64),
+    })
+
+
+def columns_from_frame(frame, dt: float) -> dict[str, Any]:
+    """Inverse of :func:`frame_from_columns` (the compact columns of a collected DataFrame)."""
+    cat = frame["reporter"].astype("category")
+    return {"dt": float(dt), "names": [str(c) for c in cat.cat.categories],
+            "step": frame["step"].astype("int64").tolist(), "reporter": cat.cat.codes.astype("int64").tolist(),
+            "robot": frame["robot"].fillna(-1).astype("int64").tolist(), "value": frame["value"].astype(float).tolist()}
+
+
+def encode_collected(cols: Mapping[str, Any]) -> bytes:
+    """zlib-compressed canonical JSON of :meth:`Collector.columns` (floats round-trip exactly)."""
+    import json
+    import zlib
+
+    return zlib.compress(json.dumps(cols, separators=(",", ":"), allow_nan=True).encode(), 6)
+
+
+def decode_collected(blob: bytes) -> dict[str, Any]:
+    import json
+    import zlib
+
+    return json.loads(zlib.decompress(blob).decode())

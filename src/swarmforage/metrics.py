@@ -1,0 +1,121 @@
+"""End-of-run custom metrics: named functions of a :class:`~swarmforage.result.RunResult`.
+
+::
+
+    import swarmforage as sf
+
+    def delivered_share(result):          # any float from the finished run
+        return result.delivered / len(result.pick_times)
+
+    sf.register_metric("delivered_share", delivered_share)
+    df = sf.sweep(base, axes={...}, metrics=["delivered_share"])   # a column of the DataFrame
+
+A metric is computed in the worker right after its run (from the ``RunResult`` in memory),
+travels back with the result and is stored beside the run in the ledger's ``metrics`` table
+(:meth:`swarmforage.store.Store.metrics`); it becomes a column of :func:`swarmforage.sweep`
+and ``Store.to_pandas`` frames and, in user experiments (``[experiment] metrics = [...]``,
+``metric = "name"``), the value their tables and figures show instead of t_90.
+
+Functions reach worker processes by value (cloudpickle, as Dask ships tasks), so a metric
+defined in a notebook or a script works with the ``local`` and ``dask`` executors alike; a
+metric from a file (``path/to/file.py:NAME``, :func:`load_metric`) is re-imported by path.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import importlib.util
+import math
+import re
+import sys
+from pathlib import Path
+from typing import Any, Callable, Iterable
+
+from .config import ConfigError
+
+__all__ = ["METRICS", "register_metric", "get_metric", "load_metric", "compute_metrics", "RESERVED"]
+
+#: Registered metrics by name.
+METRICS: dict[str, Callable[[Any], float]] = {}
+
+#: Column names a metric may not take (those of a sweep row and of a stored run).
+RESERVED = frozenset({"t_90", "t_end", "censored", "picked", "delivered", "steps", "seed", "rep", "run_key",
+                      "experiment", "version", "distance_m", "profile", "world", "algorithm"})
+_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+
+def register_metric(name: str, fn: Callable[[Any], float]) -> Callable[[Any], float]:
+    """Register ``fn(result: RunResult) -> float`` as the metric ``name`` (a Python identifier)."""
+    if not isinstance(name, str) or not _NAME.match(name):
+        raise ConfigError("metric", name, "must be a name of letters, digits and '_' (not starting with a digit)")
+    if name in RESERVED or "." in name:
+        raise ConfigError("metric", name, "is a built-in column name; choose another")
+    if not callable(fn):
+        raise ConfigError(f"metric {name}", type(fn).__name__, "must be a function of the RunResult")
+    METRICS[name] = fn
+    return fn
+
+
+def get_metric(name: str) -> Callable[[Any], float]:
+    if name not in METRICS:
+        raise ConfigError("metric", name, "must be a registered metric (swarmforage.register_metric); registered: "
+                          + (", ".join(METRICS) or "none"))
+    return METRICS[name]
+
+
+def load_metric(spec: str) -> str:
+    """Register the metric ``NAME`` of ``"path/to/file.py:NAME"`` or ``"package.module:NAME"``; returns ``NAME``.
+
+    A plain registered name is returned as it is.
+    """
+    if not isinstance(spec, str):
+        raise ConfigError("metric", spec, "must be a registered name or path/to/file.py:NAME")
+    if ":" not in spec:
+        get_metric(spec)
+        return spec
+    where, _, name = spec.rpartition(":")
+    if where.endswith(".py"):
+        path = Path(where).expanduser().resolve()
+        if not path.is_file():
+            raise ConfigError("metric", spec, f"no such file: {path}")
+        module_name = f"swarmforage_metrics_{path.stem}_{hashlib.sha256(str(path).encode()).hexdigest()[:12]}"
+        module = sys.modules.get(module_name)
+        if module is None:
+            file_spec = importlib.util.spec_from_file_location(module_name, path)
+            module = importlib.util.module_from_spec(file_spec)
+            sys.modules[module_name] = module
+            try:
+                file_spec.loader.exec_module(module)
+            except Exception:
+                del sys.modules[module_name]
+                raise
+            import cloudpickle
+
+            cloudpickle.register_pickle_by_value(module)  # workers cannot import it by this name
+    else:
+        try:
+            module = importlib.import_module(where)
+        except ImportError as exc:
+            raise ConfigError("metric", spec, f"cannot import {where} ({exc})") from None
+    fn = getattr(module, name, None)
+    if not callable(fn):
+        raise ConfigError("metric", spec, f"{where} has no function named {name}")
+    register_metric(name, fn)
+    return name
+
+
+def compute_metrics(result, functions: Iterable[tuple[str, Callable[[Any], float]]]) -> dict[str, float | None]:
+    """``{name: float(fn(result))}``; a non-finite value or ``None`` is stored as ``None`` (NULL)."""
+    out: dict[str, float | None] = {}
+    for name, fn in functions:
+        value = fn(result)
+        if value is None:
+            out[name] = None
+            continue
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            raise ConfigError(f"metric {name}", type(value).__name__, "must return a number (or None)") from None
+        out[name] = v if math.isfinite(v) else None
+    return out
