@@ -52,7 +52,7 @@ from .config import ConfigError
 from .modes import SIGNAL_NAMES, STATE_NAMES
 
 __all__ = ["Collect", "Collector", "REPORTERS", "BUILTIN", "register_reporter", "as_collect", "frame_from_columns",
-           "COLUMNS", "columns_from_frame", "encode_collected", "decode_collected"]
+           "COLUMNS", "check_collect_out", "write_collected", "summary_lines", "columns_from_frame", "encode_collected", "decode_collected"]
 
 #: Columns of a collected DataFrame, in order.
 COLUMNS = ("time", "step", "reporter", "robot", "value")
@@ -282,3 +282,47 @@ def decode_collected(blob: bytes) -> dict[str, Any]:
     import zlib
 
     return json.loads(zlib.decompress(blob).decode())
+
+
+#: File suffixes :func:`write_collected` writes.
+OUT_SUFFIXES = (".csv", ".parquet")
+
+
+def check_collect_out(every: Any, path: str | None, json_mode: bool = False) -> None:
+    """The command line's ``--collect STEPS [--collect-out PATH]``, checked before the run starts."""
+    import os
+    from pathlib import Path
+
+    if every is None:
+        raise ConfigError("--collect", None, "is needed with --collect-out (a number of steps, e.g. 40 = 1 s)")
+    if isinstance(every, bool) or not isinstance(every, int) or every < 1:
+        raise ConfigError("--collect", every, "must be an integer number of steps >= 1 (40 = 1 s at dt = 0.025 s)")
+    if path is None:
+        if json_mode:
+            raise ConfigError("--collect-out", None, "is needed with --collect --json (a .csv or .parquet path)")
+        return
+    if not path.endswith(OUT_SUFFIXES):
+        raise ConfigError("--collect-out", path, "must end in " + " or ".join(OUT_SUFFIXES))
+    parent = Path(path).resolve().parent
+    if not parent.is_dir() or not os.access(parent, os.W_OK):
+        raise ConfigError("--collect-out", path, f"must be a writable path (folder {parent} does not exist or is read-only)")
+
+
+def write_collected(frame, path: str) -> None:
+    """Write a collected DataFrame as CSV or Parquet (by the suffix; ``reporter`` as text)."""
+    out = frame.assign(reporter=frame["reporter"].astype(str))
+    if str(path).endswith(".parquet"):
+        out.to_parquet(path, index=False)
+    else:
+        out.to_csv(path, index=False)
+
+
+def summary_lines(frame, path: str | None) -> list[str]:
+    """What ``run --collect`` prints: where the table went, or each swarm-level reporter's last value."""
+    samples = frame["step"].nunique()
+    lines = [f"  collected {samples} samples of {frame['reporter'].nunique()} reporters" +
+             (f" -> {path}" if path else "")]
+    if not path:
+        last = frame[frame["robot"].isna()].groupby("reporter", observed=True).last()
+        lines += [f"    {name:<24} {row.value:g}" for name, row in last.iterrows()]
+    return lines

@@ -163,6 +163,7 @@ class StoredRun:
     t_end: float | None
     censored: bool
     result: dict[str, Any] | None = None
+    metrics: dict[str, float | None] | None = None  # stored custom metrics of the run (None: none stored)
 
     @property
     def time(self) -> float | None:
@@ -439,6 +440,7 @@ class Store:
         if with_results:
             cols += ", code_version, layout, result"
         layouts = self._all_layouts() if with_results else {}
+        metrics = self._metric_values()
         parsed: dict[int, Any] = {}
         out = []
         for row in self._run_rows(points, cols, experiment):
@@ -450,8 +452,9 @@ class Store:
                 context = {"t_90": row[4], "t_end": row[5], "censored": bool(row[6]), "seed": row[3],
                            "version": row[7], "config": parsed[row[1]]}
                 result = json.loads(self._result_json(layouts, row[8], row[9], context))
-            out.append(StoredRun(key(row[0], row[3]), experiment, labels[row[1]], row[2], row[3], config_key, row[4],
-                                 row[5], bool(row[6]), result))
+            run_key = key(row[0], row[3])
+            out.append(StoredRun(run_key, experiment, labels[row[1]], row[2], row[3], config_key, row[4],
+                                 row[5], bool(row[6]), result, metrics.get(run_key)))
         out.sort(key=lambda r: r.run_key)
         return out
 
@@ -486,16 +489,20 @@ class Store:
         return self._con.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = ?", (name,)).fetchone() \
             is not None
 
-    def metrics(self, experiment: str | None = None) -> dict[str, dict[str, float | None]]:
-        """``{run_key: {metric: value}}`` of the stored custom metrics (of one experiment's runs when given)."""
-        if not self._has_table("metrics"):
-            return {}
-        keys = self.keys(experiment) if experiment is not None else None
+    def _metric_values(self) -> dict[str, dict[str, float | None]]:
         out: dict[str, dict[str, float | None]] = {}
-        for key, name, value in self._con.execute("SELECT run_key, name, value FROM metrics ORDER BY run_key, name"):
-            if keys is None or key in keys:
+        if self._has_table("metrics"):
+            for key, name, value in self._con.execute("SELECT run_key, name, value FROM metrics ORDER BY run_key, name"):
                 out.setdefault(key, {})[name] = value
         return out
+
+    def metrics(self, experiment: str | None = None) -> dict[str, dict[str, float | None]]:
+        """``{run_key: {metric: value}}`` of the stored custom metrics (of one experiment's runs when given)."""
+        out = self._metric_values()
+        if experiment is None or not out:
+            return out
+        keys = self.keys(experiment)
+        return {k: v for k, v in out.items() if k in keys}
 
     def collected(self, experiment: str | None = None, run_keys: Iterable[str] | None = None):
         """The stored per-step data as one long DataFrame: ``run_key``, ``experiment``, the label

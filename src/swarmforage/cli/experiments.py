@@ -126,7 +126,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     from ..experiments.sweep import run_sweep
     from ..store import open_store
 
-    experiment = resolve_experiment(args.name)
+    experiment = _user_with(args, "collect") or resolve_experiment(args.name)
     options = _options(args)
     experiment.resolve(options)  # reject bad options before opening anything
     factory = _executor_factory(args)
@@ -140,7 +140,7 @@ def _table_of(args: argparse.Namespace):
     from ..experiments.tables import select_runs
     from ..store import open_store
 
-    experiment = resolve_experiment(args.name)
+    experiment = _user_with(args, "metric") or resolve_experiment(args.name)
     selection = _selection(args)
     with open_store(args.store, readonly=True) as store:
         runs = select_runs(experiment, store, selection)
@@ -167,15 +167,28 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     return 0
 
 
+def _user_with(args: argparse.Namespace, option: str):
+    """A user experiment with ``--collect`` / ``--metric`` applied, or ``None`` when the option is not given."""
+    value = getattr(args, option, None)
+    if value is None:
+        return None
+    if not args.name.endswith(".toml"):
+        raise ConfigError(f"--{option}", value, "applies to user experiments (a .toml file) only")
+    from ..experiments.user import load_user_experiment
+
+    return load_user_experiment(args.name, **{option: value})
+
+
 def _cmd_export(args: argparse.Namespace) -> int:
     from ..atomic import atomic_path
-    from ..store import export_runs, open_store
+    from ..store import export_collected, export_runs, open_store
     from .common import refuse_overwriting_inputs
 
     refuse_overwriting_inputs({"--out": args.out}, {"--store": args.store})
+    export = export_collected if args.what == "collected" else export_runs
     with open_store(args.store, readonly=True) as store, atomic_path(args.out) as tmp:  # old --out kept on failure
-        n = export_runs(store, tmp, args.format, args.experiment)
-    print(f"wrote {n} runs to {args.out}", file=sys.stderr)
+        n = export(store, tmp, args.format, args.experiment)
+    print(f"wrote {n} {'per-step rows' if args.what == 'collected' else 'runs'} to {args.out}", file=sys.stderr)
     return 0
 
 
@@ -249,6 +262,8 @@ def register(subparsers) -> None:
     _grid_options(p)
     p.add_argument("--store", default=DEFAULT_STORE, help=f"results ledger (SQLite; default {DEFAULT_STORE})")
     _executor_options(p)
+    p.add_argument("--collect", type=int, default=None, metavar="STEPS",
+                   help="user experiments: store per-step data of each run every STEPS steps (docs/data.md)")
     p.set_defaults(handler=_cmd_experiment)
 
     p = subparsers.add_parser("table", help="print an experiment's table from a store")
@@ -256,6 +271,8 @@ def register(subparsers) -> None:
     p.add_argument("--store", default=DEFAULT_STORE)
     p.add_argument("--json", action="store_true", help="JSON instead of text (all parts, all rows)")
     _grid_options(p, selection=True)
+    p.add_argument("--metric", default=None, metavar="NAME",
+                   help="user experiments: show this stored custom metric instead of t_90 (one of its metrics)")
     p.set_defaults(handler=_cmd_table)
 
     p = subparsers.add_parser("plot", help="draw an experiment's figure from a store")
@@ -263,6 +280,8 @@ def register(subparsers) -> None:
     p.add_argument("--store", default=DEFAULT_STORE)
     p.add_argument("--out", required=True, help="figure file: .png, .pdf or .svg")
     _grid_options(p, selection=True)
+    p.add_argument("--metric", default=None, metavar="NAME",
+                   help="user experiments: show this stored custom metric instead of t_90 (one of its metrics)")
     p.set_defaults(handler=_cmd_plot)
 
     p = subparsers.add_parser("export", help="export a store's runs to Parquet or CSV")
@@ -270,6 +289,8 @@ def register(subparsers) -> None:
     p.add_argument("--format", default="parquet", choices=("parquet", "csv"))
     p.add_argument("--out", required=True)
     p.add_argument("--experiment", default=None, help="only this experiment's runs (its store namespace)")
+    p.add_argument("--what", default="runs", choices=("runs", "collected"),
+                   help="runs (one row each, default) or the per-step data collected with --collect")
     p.set_defaults(handler=_cmd_export)
 
     p = subparsers.add_parser("ledger", help="ledger maintenance: convert an older ledger to the current schema")

@@ -19,6 +19,10 @@ def register(sub) -> None:
     p.add_argument("--record", metavar="NPZ", default=None, help="save a recording of the run (see 'animate')")
     p.add_argument("--record-every", type=float, default=0.5, metavar="S", help="recording interval, simulated s")
     p.add_argument("--view", metavar="HTML", default=None, help="write an interactive player page of the run (see 'view')")
+    p.add_argument("--collect", type=int, default=None, metavar="STEPS",
+                   help="collect the built-in reporters every STEPS steps (40 = 1 s); see docs/data.md")
+    p.add_argument("--collect-out", default=None, metavar="PATH.csv|PATH.parquet",
+                   help="write the collected long table there (default: print each reporter's last value)")
     p.set_defaults(handler=cmd_run)
 
     p = sub.add_parser("worlds", help="list the named worlds")
@@ -154,6 +158,10 @@ def cmd_run(args) -> int:
         from ..viz.player import check_html_out
 
         check_html_out(args.view, "--view")
+    if args.collect is not None or args.collect_out is not None:
+        from ..collect import check_collect_out
+
+        check_collect_out(args.collect, args.collect_out, args.json)
     routes = None
     if config.controller.kind == "alns":  # the route controller's preparation step, showing the planner's progress
         from ..controllers import get_controller
@@ -163,7 +171,12 @@ def cmd_run(args) -> int:
         routes = get_controller("alns").prepare(config, progress=printer)
         if printer is not None:
             printer.finish()
-    result = simulate(config, args.seed, record_every=record_every, progress=progress, routes=routes)
+    result = simulate(config, args.seed, record_every=record_every, progress=progress, routes=routes,
+                      collect=args.collect)
+    if args.collect_out:
+        from ..collect import write_collected
+
+        write_collected(result.collected, args.collect_out)
     if args.record:
         from ..recording import save
 
@@ -187,6 +200,10 @@ def cmd_run(args) -> int:
         print(f"  recording {args.record}")
     if args.view:
         print(f"  player    {args.view}")
+    if args.collect is not None:
+        from ..collect import summary_lines
+
+        print("\n".join(summary_lines(result.collected, args.collect_out)))
     return 0
 
 

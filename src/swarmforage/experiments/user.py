@@ -8,6 +8,9 @@
     reps = 10                      # repetitions per grid point (default 30)
     normalise = { algorithm = "rw" }   # optional: normalise by the point with these labels changed
     quick = { reps = 2, max_time = 600.0 }   # optional: what --quick uses
+    collect = 40                   # optional: per-step data every 40 steps, stored beside each run
+    metrics = ["metrics.py:delivered_share"]  # optional: custom metrics (file relative to this TOML, or a registered name)
+    metric = "delivered_share"     # optional: what the table and figure show instead of t_90
 
     [base]                         # a SimConfig table (profile + sections), as `show-config` prints
     profile = "paper"
@@ -21,7 +24,8 @@
 
 The table has one row per grid point (runs, censored, mean t_90, 95 % CI, and the
 normalised value when ``normalise`` is set); the figure draws those values as bars with
-their CIs.
+their CIs. With ``metric``, the rows give the mean of that custom metric over the runs that
+stored it (``mean``, 95 % t-interval ``ci_low``/``ci_high``) instead of t_90.
 """
 
 from __future__ import annotations
@@ -42,11 +46,16 @@ from .tables import CENSORING_NOTE, NORM_COLUMNS, normalisation_note, TIME_COLUM
 __all__ = ["load_user_experiment", "user_experiment"]
 
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
-_EXPERIMENT_KEYS = {"name", "title", "reps", "normalise", "quick"}
+_EXPERIMENT_KEYS = {"name", "title", "reps", "normalise", "quick", "collect", "metrics", "metric"}
+#: Columns of a metric table (the ``metric`` option).
+METRIC_COLUMNS = ("runs", "mean", "ci_low", "ci_high")
 
 
-def load_user_experiment(path: str | Path) -> Experiment:
-    """Read a user experiment TOML file (see the module docstring)."""
+def load_user_experiment(path: str | Path, collect: int | None = None, metric: str | None = None) -> Experiment:
+    """Read a user experiment TOML file (see the module docstring).
+
+    ``collect`` (steps) and ``metric`` override the file's ``collect`` and ``metric``
+    (``experiment --collect``, ``table --metric``)."""
     p = Path(path)
     try:
         data = tomllib.loads(p.read_text())
@@ -56,6 +65,11 @@ def load_user_experiment(path: str | Path) -> Experiment:
         raise ConfigError("experiment file", str(path), f"must be a readable TOML file ({exc.strerror})") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError("experiment file", str(path), f"must be valid TOML ({exc})") from None
+    if isinstance(data.get("experiment"), dict):
+        if collect is not None:
+            data["experiment"]["collect"] = collect
+        if metric is not None:
+            data["experiment"]["metric"] = metric
     return user_experiment(data, source=str(path))
 
 
@@ -111,6 +125,8 @@ def user_experiment(data: dict[str, Any], source: str = "<dict>") -> Experiment:
                 raise ConfigError(f"experiment.normalise.{k}", v, f"must be one of the axis values {axes[k]}")
     quick = _quick_settings(meta.get("quick"), reps)
     keys = tuple(axes)
+    run = _run_function(meta, source)
+    metric = meta.get("metric")
 
     def grid(r: Resolved) -> list[GridPoint]:
         values = {k: list(v) for k, v in axes.items()}
@@ -125,11 +141,14 @@ def user_experiment(data: dict[str, Any], source: str = "<dict>") -> Experiment:
         return points
 
     def table(runs) -> Table:
-        rows = time_rows(runs, keys, name)
-        columns = keys + TIME_COLUMNS
-        notes = [CENSORING_NOTE]
+        if metric is not None:
+            rows, columns, notes = metric_rows(runs, keys, metric), keys + METRIC_COLUMNS, [
+                f"mean of the custom metric {metric} over the runs that stored it, with its 95 % t-interval"]
+        else:
+            rows, columns, notes = time_rows(runs, keys, name), keys + TIME_COLUMNS, [CENSORING_NOTE]
         if reference is not None:
-            rows = normalise(rows, lambda row: {**row, **reference}, keys)
+            value = ("mean", "ci_low", "ci_high") if metric is not None else ("mean_t90", "ci_low", "ci_high")
+            rows = normalise(rows, lambda row: {**row, **reference}, keys, *value)
             columns += NORM_COLUMNS
             notes.append(normalisation_note("the point with " + ", ".join(f"{k} = {v}" for k, v in reference.items())))
         return Table(name, meta.get("title") or f"{name}: user experiment from {source}",
@@ -137,12 +156,13 @@ def user_experiment(data: dict[str, Any], source: str = "<dict>") -> Experiment:
 
     def plot(tab: Table, ax=None):
         rows = tab.part("per_point").rows
-        value, low, high = ("normalised", "norm_ci_low", "norm_ci_high") if reference else ("mean_t90", "ci_low", "ci_high")
+        value, low, high = ("normalised", "norm_ci_low", "norm_ci_high") if reference else (
+            "mean" if metric is not None else "mean_t90", "ci_low", "ci_high")
         groups = [", ".join(display_name(str(r[k])) if k == "algorithm" else str(r[k]) for k in keys) for r in rows]
         fig, (axis,) = panel_axes(ax, 1, panel_size=(max(6.0, 0.5 * len(rows) + 2), 4.0))
         grouped_bars(axis, groups, [(value, [r[value] for r in rows], [r[low] for r in rows], [r[high] for r in rows])],
                      reference_line=1.0 if reference else None)
-        axis.set_ylabel(value.replace("mean_t90", "mean t_90 (s)"))
+        axis.set_ylabel(f"mean {metric}" if value == "mean" else value.replace("mean_t90", "mean t_90 (s)"))
         axis.set_title(tab.title)
         return fig
 
@@ -150,7 +170,7 @@ def user_experiment(data: dict[str, Any], source: str = "<dict>") -> Experiment:
     algorithm_axis = tuple(axes.get("algorithm", ()))
     return Experiment(name=name, title=meta.get("title") or f"user experiment {name}", grid=grid, table=table,
                       plot=plot, worlds=world_axis, algorithms=algorithm_axis, default_reps=reps, quick=quick,
-                      description=f"from {source}")
+                      description=f"from {source}", run=run, warm=_warm() if run is not None else None)
 
 
 _QUICK_KEYS = ("reps", "max_time", "note")
@@ -197,3 +217,54 @@ def _point_config(base: SimConfig, labels: dict[str, Any], max_time: float | Non
     except TypeError as exc:  # an unknown field name reaches the dataclass
         raise ConfigError("axes", labels, f"names a field the configuration does not have ({exc})") from None
 
+
+
+def _run_function(meta: dict[str, Any], source: str):
+    """``None`` (the plain simulation) or a :class:`~.runners.SimulationWithExtras` for ``collect`` / ``metrics``."""
+    from ..collect import Collect
+    from ..metrics import get_metric, load_metric
+
+    every = meta.get("collect")
+    collect = None
+    if every is not None:
+        if isinstance(every, bool) or not isinstance(every, int) or every < 1:
+            raise ConfigError("experiment.collect", every, "must be a number of steps >= 1 (40 = 1 s at dt = 0.025 s)")
+        collect = Collect(every=every)
+    specs = meta.get("metrics", [])
+    if not isinstance(specs, list) or not all(isinstance(m, str) for m in specs):
+        raise ConfigError("experiment.metrics", specs, "must be a list of metric names or \"file.py:NAME\" texts")
+    here = Path(source).parent if source.endswith(".toml") else Path(".")
+    names = []
+    for spec in specs:
+        where, sep, fn_name = spec.rpartition(":")
+        if sep and where.endswith(".py") and not Path(where).is_absolute():
+            spec = f"{here / where}:{fn_name}"
+        names.append(load_metric(spec))
+    metric = meta.get("metric")
+    if metric is not None and metric not in names:
+        raise ConfigError("experiment.metric", metric, "must be one of experiment.metrics (" + ", ".join(names) + ")"
+                          if names else "needs experiment.metrics to list it")
+    if collect is None and not names:
+        return None
+    from .runners import SimulationWithExtras
+
+    return SimulationWithExtras(collect, [(n, get_metric(n)) for n in names])
+
+
+def metric_rows(runs, keys: tuple[str, ...], metric: str) -> list[dict[str, Any]]:
+    """Per grid point: the runs with a stored value of ``metric``, its mean and 95 % t-interval (:func:`.stats.mean_ci`)."""
+    from .stats import mean_ci
+    from .tables import group_runs
+
+    rows = []
+    for labels, rs in group_runs(runs, keys):
+        values = [r.metrics[metric] for r in rs if r.metrics and r.metrics.get(metric) is not None]
+        ci = mean_ci(values)
+        rows.append({**labels, "runs": ci.n, "mean": ci.mean, "ci_low": ci.low, "ci_high": ci.high})
+    return rows
+
+
+def _warm():
+    from .runners import warm_simulation
+
+    return warm_simulation
