@@ -97,7 +97,8 @@ def test_intensity_is_the_mean_filtered_intensity_of_the_step_api():
     for name_k, name in enumerate(SIGNAL_NAMES):
         got = df[df.reporter == f"intensity.{name}"].set_index("step")["value"]
         for step, means in seen.items():
-            assert got[step] == means[name_k]
+            # summed in robot order by the compiled pass, pairwise by numpy: equal to rounding
+            assert got[step] == pytest.approx(means[name_k], rel=1e-13, abs=1e-300)
 
 
 def test_step_api_collects_at_multiples_across_calls():

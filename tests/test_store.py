@@ -28,7 +28,7 @@ def test_new_store_has_schema_ids_and_wal(tmp_path):
     assert con.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION
     assert con.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
     tables = {name for (name,) in con.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
-    assert tables == {"meta", "configs", "points", "layouts", "runs"}
+    assert tables == {"meta", "configs", "points", "layouts", "runs", "collected", "metrics"}
     pk = [r[1] for r in con.execute("PRAGMA table_info(configs)") if r[5]]
     assert pk == ["config_key"]
     con.close()

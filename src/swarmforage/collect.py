@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import math
 import re
+import weakref
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping
 
@@ -74,33 +75,95 @@ def _plain(fn: Callable[[Any], Any]) -> Callable[[Any], Callable[[Any], Any]]:
     return lambda sim: fn
 
 
-def _area(sim) -> Callable[[Any], float]:
-    side = float(sim.config.world.arena_side)
-    cells = max(1, math.ceil(side / AREA_CELL_M))
-    visited = np.zeros(cells * cells, dtype=bool)
-
-    def area(s) -> float:
-        # arena coordinates are centred: [-side/2, side/2]
-        ij = np.clip(((s.positions + side / 2.0) / AREA_CELL_M).astype(np.int64), 0, cells - 1)
-        visited[ij[:, 0] * cells + ij[:, 1]] = True
-        return float(np.count_nonzero(visited)) / visited.size
-
-    return area
+_SNAPSHOT_KERNEL = None
+_NS, _NB = len(STATE_NAMES), len(SIGNAL_NAMES)
+#: Layout of the built-ins' snapshot vector: robots per state, broadcasting per signal, mean intensity per signal, area.
+_ROBOTS, _BCAST, _INTENSITY, _AREA = 0, _NS, _NS + _NB, _NS + 2 * _NB
 
 
-def _robots(sim) -> dict[str, int]:
-    counts = np.bincount(sim.modes, minlength=len(STATE_NAMES))
-    return {name: int(counts[k]) for k, name in enumerate(STATE_NAMES)}
+def _snapshot_kernel():
+    """The compiled pass over the robots behind every built-in reporter (numba, cached; loaded on first use)."""
+    global _SNAPSHOT_KERNEL
+    if _SNAPSHOT_KERNEL is None:
+        from .core.jit import kernel_jit
+
+        @kernel_jit
+        def snapshot(mode, bcast, intensity, pos, half, cell, cells, visited, out):
+            """mode, bcast: (n,); intensity, pos: (n, 2); visited: (cells², ) bool; out: (_AREA + 1,) float64.
+
+            out[_ROBOTS + s] = #{i: mode_i = s}; out[_BCAST + g] = #{i: bcast_i = g + 1};
+            out[_INTENSITY + g] = (1/n) Σ_i I_{i,g} (summed in robot order); out[_AREA] += cells newly visited.
+            """
+            for j in range(_AREA):
+                out[j] = 0.0
+            n = mode.shape[0]
+            for i in range(n):
+                out[_ROBOTS + mode[i]] += 1.0
+                if bcast[i] > 0:
+                    out[_BCAST + bcast[i] - 1] += 1.0
+                for g in range(_NB):
+                    out[_INTENSITY + g] += intensity[i, g]
+                # arena coordinates are centred, [-half, half]; a centre on the far edge belongs to the last cell
+                a = min(max(int((pos[i, 0] + half) / cell), 0), cells - 1)
+                b = min(max(int((pos[i, 1] + half) / cell), 0), cells - 1)
+                if not visited[a * cells + b]:
+                    visited[a * cells + b] = True
+                    out[_AREA] += 1.0
+            for g in range(_NB):
+                out[_INTENSITY + g] /= max(n, 1)
+
+        _SNAPSHOT_KERNEL = snapshot
+    return _SNAPSHOT_KERNEL
 
 
-def _broadcasting(sim) -> dict[str, int]:
-    counts = np.bincount(sim.broadcasts, minlength=len(SIGNAL_NAMES) + 1)
-    return {name: int(counts[k + 1]) for k, name in enumerate(SIGNAL_NAMES)}
+class _BuiltinSnapshot:
+    """One compiled pass per sample shared by the built-in reporters of a run (and the area's visited cells)."""
+
+    def __init__(self, sim) -> None:
+        self.side = float(sim.config.world.arena_side)
+        self.cells = max(1, math.ceil(self.side / AREA_CELL_M))
+        self.visited = np.zeros(self.cells * self.cells, dtype=np.bool_)
+        self.out = np.zeros(_AREA + 1)
+        self.step = -1
+        self.kernel = _snapshot_kernel()
+
+    def at(self, sim) -> np.ndarray:
+        k = sim.step_count
+        if k != self.step:
+            self.step = k
+            self.kernel(sim.modes, sim.broadcasts, sim.intensities, sim.positions, self.side / 2.0, AREA_CELL_M,
+                        self.cells, self.visited, self.out)
+        return self.out
 
 
-def _intensity(sim) -> dict[str, float]:
-    means = sim.intensities.mean(axis=0)
-    return {name: float(means[k]) for k, name in enumerate(SIGNAL_NAMES)}
+_SNAPSHOTS: "weakref.WeakKeyDictionary[Any, _BuiltinSnapshot]" = weakref.WeakKeyDictionary()
+
+
+def _builtin(read: Callable[[np.ndarray, Any], Any]) -> Callable[[Any], Callable[[Any], Any]]:
+    """A factory of a built-in reporter reading its values from the run's shared snapshot."""
+    def make(sim):
+        snap = _SNAPSHOTS.get(sim)
+        if snap is None:
+            snap = _SNAPSHOTS[sim] = _BuiltinSnapshot(sim)
+        return lambda s: read(snap.at(s), snap)
+
+    return make
+
+
+def _robots(out, snap) -> dict[str, float]:
+    return dict(zip(STATE_NAMES, out[_ROBOTS:_ROBOTS + _NS].tolist()))
+
+
+def _broadcasting(out, snap) -> dict[str, float]:
+    return dict(zip(SIGNAL_NAMES, out[_BCAST:_BCAST + _NB].tolist()))
+
+
+def _intensity(out, snap) -> dict[str, float]:
+    return dict(zip(SIGNAL_NAMES, out[_INTENSITY:_INTENSITY + _NB].tolist()))
+
+
+def _area(out, snap) -> float:
+    return float(out[_AREA]) / snap.visited.size
 
 
 #: The built-in reporters, in the order they are reported.
@@ -110,10 +173,10 @@ BUILTIN: tuple[str, ...] = ("picked", "delivered", "robots", "broadcasting", "in
 REPORTERS: dict[str, ReporterFactory] = {
     "picked": ReporterFactory("picked", _plain(lambda sim: sim.picked_count)),
     "delivered": ReporterFactory("delivered", _plain(lambda sim: sim.delivered_count)),
-    "robots": ReporterFactory("robots", _plain(_robots)),
-    "broadcasting": ReporterFactory("broadcasting", _plain(_broadcasting)),
-    "intensity": ReporterFactory("intensity", _plain(_intensity)),
-    "area": ReporterFactory("area", _area),
+    "robots": ReporterFactory("robots", _builtin(_robots)),
+    "broadcasting": ReporterFactory("broadcasting", _builtin(_broadcasting)),
+    "intensity": ReporterFactory("intensity", _builtin(_intensity)),
+    "area": ReporterFactory("area", _builtin(_area)),
 }
 
 
@@ -195,6 +258,7 @@ class Collector:
         self.steps: list[int] = []
         self.names: list[str] = []
         self._index: dict[str, int] = {}
+        self._parts: dict[str, tuple[tuple, list[int]]] = {}  # reporter -> (its last part names, their codes)
         self.reporter: list[int] = []
         self.robot: list[int] = []
         self.value: list[float] = []
@@ -216,9 +280,16 @@ class Collector:
         steps, rep, rob, val = self.steps, self.reporter, self.robot, self.value
         for name, fn in self._reporters:
             out = fn(sim)
-            if isinstance(out, Mapping):
-                for part, v in out.items():
-                    steps.append(k); rep.append(self._code(f"{name}.{part}")); rob.append(-1); val.append(float(v))
+            kind = type(out)
+            if kind is int or kind is float:  # the common case first: abc checks cost µs
+                steps.append(k); rep.append(self._code(name)); rob.append(-1); val.append(float(out))
+            elif kind is dict or isinstance(out, Mapping):
+                parts = tuple(out)
+                known = self._parts.get(name)
+                if known is None or known[0] != parts:
+                    known = self._parts[name] = (parts, [self._code(f"{name}.{p}") for p in parts])
+                m = len(parts)
+                steps.extend([k] * m); rep.extend(known[1]); rob.extend([-1] * m); val.extend(map(float, out.values()))
             elif isinstance(out, np.ndarray) and out.ndim == 1:
                 code = self._code(name)
                 m = out.shape[0]

@@ -63,6 +63,7 @@ class NumbaRun:
         self.cp = controller.params(config, prepared)
         self.cs = controller.state(config, self.cp, self.pr.world.n, self.pr.world.T)
         self.engine = compile_engine(controller, noise_form(config.comm.noise_form))
+        self.entry = None  # the compiled run_until overload for these records, after the first advance
 
     @property
     def step_count(self) -> int:
@@ -71,6 +72,16 @@ class NumbaRun:
     @property
     def picked_count(self) -> int:
         return int(self.st.tallies.counters[1])  # engine.state.PICKED
+
+
+def _compiled_overload(dispatcher, records):
+    """The entry point of ``dispatcher``'s overload for these records (``None`` if it has none)."""
+    from numba import typeof
+    from numba.core import types
+
+    sig = tuple(typeof(r) for r in records) + (types.int64,)
+    cres = dispatcher.overloads.get(sig)
+    return None if cres is None else cres.entry_point
 
 
 class NumbaBackend:
@@ -82,8 +93,19 @@ class NumbaBackend:
         return NumbaRun(config, seed, controller, prepared)
 
     def advance(self, run: NumbaRun, step_limit: int) -> int:
-        """Step ``run`` until ``step_limit`` steps are done or it stops; returns the step count."""
-        return int(run.engine.run_until(run.st, run.pr, run.cs, run.cp, step_limit))
+        """Step ``run`` until ``step_limit`` steps are done or it stops; returns the step count.
+
+        The first call goes through numba's dispatcher (which compiles or loads the kernel and
+        types the records: ~30 µs a call for these nested tuples of arrays); later calls go
+        straight to that compiled overload (~3 µs), since a run's records never change type.
+        Many short calls (collection at 1 Hz, the step API) stay cheap; results are the same.
+        """
+        args = (run.st, run.pr, run.cs, run.cp, step_limit)
+        if run.entry is None:
+            k = run.engine.run_until(*args)
+            run.entry = _compiled_overload(run.engine.run_until, args[:4]) or run.engine.run_until
+            return int(k)
+        return int(run.entry(*args))
 
     def result(self, run: NumbaRun, recording=None) -> RunResult:
         from .engine.state import DELIVERED, PICKED, STEP
@@ -180,10 +202,12 @@ class Simulation:
         # stop at every multiple of c.every on the way (the kernel's result does not depend on the chunks)
         k = k0
         while k < limit:
-            k = self.backend.advance(self._run, min(limit, (k // c.every + 1) * c.every))
-            if k % c.every == 0 or self.done:
+            target = min(limit, (k // c.every + 1) * c.every)
+            k = self.backend.advance(self._run, target)
+            stopped = self.done
+            if k % c.every == 0 or stopped:
                 c.sample(self)
-            if self.done:
+            if stopped:
                 break
         return k - k0
 
