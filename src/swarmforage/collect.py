@@ -320,8 +320,8 @@ def frame_from_columns(cols: Mapping[str, Any]):
 
     step = np.asarray(cols["step"], dtype=np.int64)
     names = list(cols["names"])
-    robot = pd.array(np.asarray(cols["robot"], dtype=np.int64), dtype="Int64")
-    robot[robot < 0] = pd.NA
+    r = np.asarray(cols["robot"], dtype=np.int64)
+    robot = pd.arrays.IntegerArray(r, r < 0)  # masked where swarm-level (-1)
     codes = np.asarray(cols["reporter"], dtype=np.int64)
     return pd.DataFrame({
         "time": step * float(cols["dt"]),
