@@ -8,7 +8,9 @@ to its stopping rule (or ``--max-time``). Paired runs on the same seed — plain
 loaded). Times are CPU seconds of the process (``time.process_time``), so other processes on a
 shared machine disturb them less than wall time. Per pair the overhead is ``(t_collect − t_plain) / t_plain``; the script prints each
 pair, the median and the mean with its 95 % t-interval over pairs, the per-sample cost in µs
-and checks the pairs gave identical results. Target: overhead <= 10 %. Prints figures; asserts
+and checks the pairs gave identical results. A third arm, ``Collect(every, reporters=())``,
+stops the kernel at the same steps but samples nothing: it splits the overhead into the cost
+of the stops (one kernel call per sample) and the cost of the reporters. Target: overhead <= 10 %. Prints figures; asserts
 nothing about speed.
 """
 
@@ -19,6 +21,7 @@ import statistics
 import time
 
 from swarmforage import SimConfig, simulate
+from swarmforage.collect import Collect
 
 
 def timed(config: SimConfig, seed: int, collect):
@@ -36,19 +39,22 @@ def main() -> None:
     args = ap.parse_args()
     config = SimConfig() if args.max_time is None else SimConfig().replace(run={"max_time": args.max_time})
     timed(config.replace(run={"max_time": 5.0}), 0, args.every)  # warm-up: load the compiled kernel
-    ratios, per_sample = [], []
+    ratios, per_sample, stop_ratios = [], [], []
+    stops = Collect(every=args.every, reporters=())
     for i in range(args.pairs):
         seed = 1000 + i
-        order = (None, args.every) if i % 2 == 0 else (args.every, None)
+        arms = {"plain": None, "collect": args.every, "stops": stops}
+        order = ("plain", "collect", "stops") if i % 2 == 0 else ("stops", "collect", "plain")
         times, results = {}, {}
-        for collect in order:
-            times[collect], results[collect] = timed(config, seed, collect)
-        plain, coll = times[None], times[args.every]
-        same = results[None].to_json() == results[args.every].to_json()
-        samples = results[args.every].collected["step"].nunique()
+        for arm in order:
+            times[arm], results[arm] = timed(config, seed, arms[arm])
+        plain, coll = times["plain"], times["collect"]
+        stop_ratios.append((times["stops"] - plain) / plain)
+        same = results["plain"].to_json() == results["collect"].to_json() == results["stops"].to_json()
+        samples = results["collect"].collected["step"].nunique()
         ratios.append((coll - plain) / plain)
         per_sample.append((coll - plain) / samples * 1e6)
-        print(f"pair {i}: seed {seed}, {results[None].steps} steps, plain {plain:.3f} s CPU, collect {coll:.3f} s CPU, "
+        print(f"pair {i}: seed {seed}, {results['plain'].steps} steps, plain {plain:.3f} s CPU, collect {coll:.3f} s CPU, "
               f"{samples} samples, overhead {100 * ratios[-1]:+.1f} %, identical result: {same}")
     mean = statistics.fmean(ratios)
     if len(ratios) > 1:
@@ -61,6 +67,7 @@ def main() -> None:
     print(f"collection every {args.every} steps, built-in reporters, {config.world.name}, {config.swarm.n_robots} robots:")
     print(f"  overhead median {100 * statistics.median(ratios):+.1f} %, mean {100 * mean:+.1f} %{ci} over "
           f"{len(ratios)} pairs; {statistics.median(per_sample):.0f} µs per sample (target <= 10 %)")
+    print(f"  of which stopping the kernel every {args.every} steps alone: median {100 * statistics.median(stop_ratios):+.1f} %")
 
 
 if __name__ == "__main__":
