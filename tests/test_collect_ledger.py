@@ -155,3 +155,18 @@ def test_cli_run_collect(tmp_path, capsys):
     assert "robots.searching" in capsys.readouterr().out
     assert main(["run", "--collect", "40", "--collect-out", str(tmp_path / "x.txt")]) == 2
     assert main(["run", "--collect-out", str(out)]) == 2
+
+
+def test_reporters_registered_by_name_reach_spawned_workers(tmp_path):
+    # a lambda registered here exists in no worker's registry: the spec carries it by value
+    sf.register_reporter("test_mean_x", lambda sim: float(sim.positions[:, 0].mean()))
+    cfg = BASE.replace(run={"max_time": 10.0})
+    spec = Collect(every=40, reporters=("picked", "area", "test_mean_x"))
+    here = simulate(cfg.replace(swarm={"n_robots": 3}), 0, collect=spec)  # also leaves live state in this process
+    runs, collected = sf.sweep(cfg, {"swarm.n_robots": [3]}, reps=1, workers=2, collect=spec, progress=False,
+                               metrics=[])
+    assert set(collected.reporter.unique()) == {"picked", "area", "test_mean_x"}
+    seed = int(runs["seed"].iloc[0])
+    again = simulate(cfg.replace(swarm={"n_robots": 3}), seed, collect=spec).collected
+    assert collected[list(again.columns)].reset_index(drop=True).equals(again)
+    assert here.collected is not None

@@ -71,8 +71,26 @@ class ReporterFactory:
     make: Callable[[Any], Callable[[Any], Any]]
 
 
-def _plain(fn: Callable[[Any], Any]) -> Callable[[Any], Callable[[Any], Any]]:
-    return lambda sim: fn
+class _Plain:
+    """The factory of a stateless reporter: every run uses ``fn`` itself (picklable, for workers)."""
+
+    def __init__(self, fn: Callable[[Any], Any]) -> None:
+        self.fn = fn
+
+    def __call__(self, sim) -> Callable[[Any], Any]:
+        return self.fn
+
+
+def _plain(fn: Callable[[Any], Any]) -> _Plain:
+    return _Plain(fn)
+
+
+def _picked(sim) -> int:
+    return sim.picked_count
+
+
+def _delivered(sim) -> int:
+    return sim.delivered_count
 
 
 _SNAPSHOT_KERNEL = None
@@ -139,15 +157,22 @@ class _BuiltinSnapshot:
 _SNAPSHOTS: "weakref.WeakKeyDictionary[Any, _BuiltinSnapshot]" = weakref.WeakKeyDictionary()
 
 
-def _builtin(read: Callable[[np.ndarray, Any], Any]) -> Callable[[Any], Callable[[Any], Any]]:
-    """A factory of a built-in reporter reading its values from the run's shared snapshot."""
-    def make(sim):
+class _Builtin:
+    """The factory of a built-in reporter: it reads ``read(values, snapshot)`` from the run's shared snapshot."""
+
+    def __init__(self, read: Callable[[np.ndarray, Any], Any]) -> None:
+        self.read = read
+
+    def __call__(self, sim) -> Callable[[Any], Any]:
         snap = _SNAPSHOTS.get(sim)
         if snap is None:
             snap = _SNAPSHOTS[sim] = _BuiltinSnapshot(sim)
+        read = self.read
         return lambda s: read(snap.at(s), snap)
 
-    return make
+
+def _builtin(read: Callable[[np.ndarray, Any], Any]) -> _Builtin:
+    return _Builtin(read)
 
 
 def _robots(out, snap) -> dict[str, float]:
@@ -171,8 +196,8 @@ BUILTIN: tuple[str, ...] = ("picked", "delivered", "robots", "broadcasting", "in
 
 #: Every registered reporter by name (the built-ins use the same door as a user's).
 REPORTERS: dict[str, ReporterFactory] = {
-    "picked": ReporterFactory("picked", _plain(lambda sim: sim.picked_count)),
-    "delivered": ReporterFactory("delivered", _plain(lambda sim: sim.delivered_count)),
+    "picked": ReporterFactory("picked", _plain(_picked)),
+    "delivered": ReporterFactory("delivered", _plain(_delivered)),
     "robots": ReporterFactory("robots", _builtin(_robots)),
     "broadcasting": ReporterFactory("broadcasting", _builtin(_broadcasting)),
     "intensity": ReporterFactory("intensity", _builtin(_intensity)),
@@ -230,12 +255,14 @@ class Collect:
             if not callable(fn):
                 raise ConfigError(f"collect.extra.{name}", type(fn).__name__, "must be a function of the simulation")
         object.__setattr__(self, "extra", dict(self.extra))
+        # resolved now, so that a spec sent to a worker carries its reporters (registered there or not)
+        names = BUILTIN if self.reporters is None else self.reporters
+        object.__setattr__(self, "_factories", tuple([REPORTERS[n] for n in names] +
+                                                     [ReporterFactory(n, _plain(fn)) for n, fn in self.extra.items()]))
 
     def factories(self) -> list[ReporterFactory]:
-        names = BUILTIN if self.reporters is None else self.reporters
-        out = [REPORTERS[n] for n in names]
-        out += [ReporterFactory(n, _plain(fn)) for n, fn in self.extra.items()]
-        return out
+        """The reporters of this spec, as resolved when it was made."""
+        return list(self._factories)
 
 
 def as_collect(value: Any) -> Collect | None:
