@@ -15,7 +15,7 @@ A **reporter** is a plain function of the running :class:`~swarmforage.simulatio
 * a mapping ``{part: number}`` — one row per part, reporter ``"name.part"``;
 * an ``(n,)`` array — one row per robot (``robot`` = 0 … n−1).
 
-Register one by name (:func:`register_reporter`) or pass it in ``Collect(reporters={...})``.
+Register one by name (:func:`register_reporter`) or pass it in ``Collect(extra={name: fn})``.
 Reporters only read the swarm, so collecting never changes a result
 (tests/test_collect.py). The built-in reporters (:data:`BUILTIN`):
 

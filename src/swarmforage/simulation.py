@@ -140,6 +140,10 @@ class Simulation:
     unless ``routes`` are given), then the backend's arrays. Nothing runs until
     :meth:`advance`.
 
+    With ``collect`` (steps, or a :class:`swarmforage.collect.Collect`) the reporters are sampled
+    at step 0 and at every multiple of its interval that :meth:`advance` passes (and at the
+    last step); :attr:`collected` is the long DataFrame so far.
+
     >>> sim = Simulation(SimConfig(), seed=7)
     >>> while not sim.done:
     ...     sim.advance(400)          # 10 s of simulated time
