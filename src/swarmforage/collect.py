@@ -238,6 +238,7 @@ class Collect:
     every: int = 40
     reporters: tuple[str, ...] | None = None
     extra: Mapping[str, Callable[[Any], Any]] = field(default_factory=dict)
+    _factories: tuple[ReporterFactory, ...] = field(default=(), init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if isinstance(self.every, bool) or not isinstance(self.every, (int, np.integer)) or self.every < 1:
