@@ -63,6 +63,7 @@ class NumbaRun:
         self.cp = controller.params(config, prepared)
         self.cs = controller.state(config, self.cp, self.pr.world.n, self.pr.world.T)
         self.engine = compile_engine(controller, noise_form(config.comm.noise_form))
+        self.entry = None  # the compiled run_until overload for these records, after the first advance
 
     @property
     def step_count(self) -> int:
@@ -71,6 +72,16 @@ class NumbaRun:
     @property
     def picked_count(self) -> int:
         return int(self.st.tallies.counters[1])  # engine.state.PICKED
+
+
+def _compiled_overload(dispatcher, records):
+    """The entry point of ``dispatcher``'s overload for these records (``None`` if it has none)."""
+    from numba import typeof
+    from numba.core import types
+
+    sig = tuple(typeof(r) for r in records) + (types.int64,)
+    cres = dispatcher.overloads.get(sig)
+    return None if cres is None else cres.entry_point
 
 
 class NumbaBackend:
@@ -82,8 +93,19 @@ class NumbaBackend:
         return NumbaRun(config, seed, controller, prepared)
 
     def advance(self, run: NumbaRun, step_limit: int) -> int:
-        """Step ``run`` until ``step_limit`` steps are done or it stops; returns the step count."""
-        return int(run.engine.run_until(run.st, run.pr, run.cs, run.cp, step_limit))
+        """Step ``run`` until ``step_limit`` steps are done or it stops; returns the step count.
+
+        The first call goes through numba's dispatcher (which compiles or loads the kernel and
+        types the records: ~30 µs a call for these nested tuples of arrays); later calls go
+        straight to that compiled overload (~3 µs), since a run's records never change type.
+        Many short calls (collection at 1 Hz, the step API) stay cheap; results are the same.
+        """
+        args = (run.st, run.pr, run.cs, run.cp, step_limit)
+        if run.entry is None:
+            k = run.engine.run_until(*args)
+            run.entry = _compiled_overload(run.engine.run_until, args[:4]) or run.engine.run_until
+            return int(k)
+        return int(run.entry(*args))
 
     def result(self, run: NumbaRun, recording=None) -> RunResult:
         from .engine.state import DELIVERED, PICKED, STEP
@@ -118,6 +140,10 @@ class Simulation:
     unless ``routes`` are given), then the backend's arrays. Nothing runs until
     :meth:`advance`.
 
+    With ``collect`` (steps, or a :class:`swarmforage.collect.Collect`) the reporters are sampled
+    at step 0 and at every multiple of its interval that :meth:`advance` passes (and at the
+    last step); :attr:`collected` is the long DataFrame so far.
+
     >>> sim = Simulation(SimConfig(), seed=7)
     >>> while not sim.done:
     ...     sim.advance(400)          # 10 s of simulated time
@@ -126,7 +152,7 @@ class Simulation:
     """
 
     def __init__(self, config: SimConfig, seed: int, *, routes: np.ndarray | None = None, backend=None,
-                 prepare_progress=None):
+                 prepare_progress=None, collect=None):
         if not isinstance(config, SimConfig):
             raise ConfigError("config", type(config).__name__, "must be a SimConfig")
         from .controllers import get_controller
@@ -142,6 +168,12 @@ class Simulation:
             prepared = self.controller.prepare(config, **options)
         self.backend = backend or NumbaBackend()
         self._run = self.backend.prepare(config, self.seed, self.controller, prepared)
+        self._collector = None
+        if collect is not None:  # per-step data (swarmforage.collect): sampled at step 0 and every k steps
+            from .collect import Collector, as_collect
+
+            self._collector = Collector(as_collect(collect), self)
+            self._collector.sample(self)
 
     # -- running ----------------------------------------------------------------
     @property
@@ -167,7 +199,27 @@ class Simulation:
         if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 0:
             raise ConfigError("steps", steps, "must be an integer >= 0")
         k0 = self.step_count
-        return self.backend.advance(self._run, min(self.max_steps, k0 + int(steps))) - k0
+        limit = min(self.max_steps, k0 + int(steps))
+        c = self._collector
+        if c is None:
+            return self.backend.advance(self._run, limit) - k0
+        # stop at every multiple of c.every on the way (the kernel's result does not depend on the chunks)
+        k = k0
+        while k < limit:
+            target = min(limit, (k // c.every + 1) * c.every)
+            k = self.backend.advance(self._run, target)
+            stopped = self.done
+            if k % c.every == 0 or stopped:
+                c.sample(self)
+            if stopped:
+                break
+        return k - k0
+
+    @property
+    def collected(self):
+        """The per-step data collected so far (``collect=`` given) as a long DataFrame
+        (:data:`swarmforage.collect.COLUMNS`), else ``None``."""
+        return None if self._collector is None else self._collector.frame()
 
     def override(self, robots, decision: int = DRIVE, heading: float | None = None) -> None:
         """Replace the decision of ``robots`` in the next step (the hook of an RL environment).
@@ -259,6 +311,11 @@ class Simulation:
         return self._run.picked_count
 
     @property
+    def delivered_count(self) -> int:
+        """Targets delivered to the nest so far."""
+        return int(self._run.st.tallies.counters[2])  # engine.state.DELIVERED
+
+    @property
     def targets(self) -> np.ndarray:
         """(T, 2) m."""
         return _readonly(self._run.pr.world.targets)
@@ -273,7 +330,7 @@ class Simulation:
 
 def simulate(config: SimConfig, seed: int, *, record_every: float | None = None,
              progress: Callable[[Progress], None] | None = None, progress_every: float = 50.0,
-             routes: np.ndarray | None = None, backend=None) -> RunResult:
+             routes: np.ndarray | None = None, backend=None, collect=None) -> RunResult:
     """Run one simulation to its stopping rule (SPEC §6): a loop over :class:`Simulation`.
 
     Parameters
@@ -287,6 +344,8 @@ def simulate(config: SimConfig, seed: int, *, record_every: float | None = None,
         :mod:`swarmforage.planning`). When omitted, the controller's preparation step plans
         them (ALNS, cached on disk) before the run starts.
     backend : the backend (default :class:`NumbaBackend`).
+    collect : per-step data: every this many steps (int), or a :class:`swarmforage.collect.Collect`;
+        the long DataFrame is ``result.collected`` (not part of the result's JSON, which is unchanged).
     """
     if not isinstance(config, SimConfig):
         raise ConfigError("config", type(config).__name__, "must be a SimConfig")
@@ -294,7 +353,7 @@ def simulate(config: SimConfig, seed: int, *, record_every: float | None = None,
     if record_every is not None:
         if not (isinstance(record_every, (int, float)) and record_every > 0 and math.isfinite(record_every)):
             raise ConfigError("record_every", record_every, "must be a positive number of seconds")
-    sim = Simulation(config, seed, routes=routes, backend=backend)
+    sim = Simulation(config, seed, routes=routes, backend=backend, collect=collect)
     dt = config.run.dt
     chunk = sim.max_steps
     if record_every is not None:
@@ -318,7 +377,12 @@ def simulate(config: SimConfig, seed: int, *, record_every: float | None = None,
         if done:
             break
     recording = _recording(sim, frames) if frames else None
-    return sim.result(recording)
+    result = sim.result(recording)
+    if collect is not None:
+        import dataclasses
+
+        result = dataclasses.replace(result, collected=sim.collected)
+    return result
 
 
 def _recording(sim: Simulation, frames: list[tuple]):
