@@ -85,6 +85,18 @@ class NumbaBackend:
         """Step ``run`` until ``step_limit`` steps are done or it stops; returns the step count."""
         return int(run.engine.run_until(run.st, run.pr, run.cs, run.cp, step_limit))
 
+    def sense(self, run: NumbaRun) -> None:
+        """The first half of the next step (vision, broadcasts, hearing); :meth:`act` finishes it."""
+        run.engine.sense(run.st, run.pr, run.cs, run.cp)
+
+    def act(self, run: NumbaRun) -> None:
+        """The second half of the step :meth:`sense` began (decisions and motion)."""
+        run.engine.act(run.st, run.pr, run.cs, run.cp)
+
+    def act_sense(self, run: NumbaRun) -> bool:
+        """:meth:`act`, then :meth:`sense` of the next step unless the run stops (one call); returns whether it sensed."""
+        return bool(run.engine.act_sense(run.st, run.pr, run.cs, run.cp))
+
     def result(self, run: NumbaRun, recording=None) -> RunResult:
         from .engine.state import DELIVERED, PICKED, STEP
 
@@ -126,14 +138,17 @@ class Simulation:
     """
 
     def __init__(self, config: SimConfig, seed: int, *, routes: np.ndarray | None = None, backend=None,
-                 prepare_progress=None):
+                 prepare_progress=None, controller=None):
         if not isinstance(config, SimConfig):
             raise ConfigError("config", type(config).__name__, "must be a SimConfig")
         from .controllers import get_controller
 
         self.config = config
         self.seed = _check_seed(seed)
-        self.controller = get_controller(config.controller.kind)
+        # ``controller``: a Controller record run in place of the registered one of
+        # ``config.controller.kind`` (it reads the same section; swarmforage.envs wraps one so)
+        self.controller = controller or get_controller(config.controller.kind)
+        self._sensed = False  # the next step's first half is done (sense)
         prepared = None
         if self.controller.prepare is not None:
             options = {"routes": routes} if routes is not None else {}
@@ -162,12 +177,37 @@ class Simulation:
         """Whether the stopping rule holds: ``stop_count`` targets picked, or the time limit reached."""
         return self.step_count >= self.max_steps or self.picked_count >= self.stop_count
 
-    def advance(self, steps: int = 1) -> int:
-        """Advance by up to ``steps`` steps (fewer if the run stops); returns the steps made."""
+    def advance(self, steps: int = 1, *, sense: bool = False) -> int:
+        """Advance by up to ``steps`` steps (fewer if the run stops); returns the steps made.
+
+        ``sense``: end with the first half of the next step done, as :meth:`sense` does.
+        """
         if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 0:
             raise ConfigError("steps", steps, "must be an integer >= 0")
         k0 = self.step_count
-        return self.backend.advance(self._run, min(self.max_steps, k0 + int(steps))) - k0
+        limit = min(self.max_steps, k0 + int(steps))
+        if self._sensed and k0 < limit:
+            if sense and limit == k0 + 1:  # the environments' step: one call into the kernel
+                self._sensed = self.backend.act_sense(self._run)
+                return self.step_count - k0
+            self.backend.act(self._run)
+            self._sensed = False
+        if self.step_count < limit:
+            self.backend.advance(self._run, limit)
+        if sense:
+            self.sense()
+        return self.step_count - k0
+
+    def sense(self) -> None:
+        """Do the first half of the next step — vision, broadcasts, hearing — unless the run is done.
+
+        The views then show what the robots decide on in that step (the filtered intensities
+        and their change, who hears whom, the seen sets, :attr:`deciding`); the next
+        :meth:`advance` finishes the step and goes on. A second call before it does nothing.
+        """
+        if not self._sensed and not self.done:
+            self.backend.sense(self._run)
+            self._sensed = True
 
     def override(self, robots, decision: int = DRIVE, heading: float | None = None) -> None:
         """Replace the decision of ``robots`` in the next step (the hook of an RL environment).
@@ -242,6 +282,36 @@ class Simulation:
     def intensity_changes(self) -> np.ndarray:
         """(n, 2) ΔI of the last closed block (what RepAtt's gains follow)."""
         return _readonly(self._run.st.senses.dI.T)
+
+    @property
+    def heard(self) -> np.ndarray:
+        """(n, 2) sources heard (repulsion, attraction) in the last hearing phase."""
+        return _readonly(self._run.st.senses.cnt.T)
+
+    @property
+    def found(self) -> np.ndarray:
+        """(n,) targets each robot sees now (the ``found`` of SPEC §3)."""
+        return _readonly(self._run.st.senses.seen_cnt)
+
+    @property
+    def seen_table(self) -> np.ndarray:
+        """(n, T) target indices: row i's first ``found[i]`` entries are the targets robot i sees (in the engine's order)."""
+        return _readonly(self._run.st.senses.seen_list)
+
+    @property
+    def deciding(self) -> np.ndarray:
+        """(n,) bool: robots that decide in the next act phase (no pick stop, pause, committed turn or escape run; not parked)."""
+        from .modes import AVOID, PARKED, PICK
+
+        sw = self._run.st.swarm
+        m = sw.mode
+        return ((m != PARKED) & (m != PICK) & (sw.pause_left == 0) & (sw.turn_left == 0.0)
+                & ~((m == AVOID) & (sw.run_left > 0.0)))
+
+    @property
+    def controller_state(self):
+        """The controller's own state record (its per-robot arrays, writable: a controller fed from Python reads them)."""
+        return self._run.cs
 
     @property
     def seen(self) -> list[np.ndarray]:

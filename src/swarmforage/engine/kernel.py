@@ -110,10 +110,17 @@ def grab(i, t, k, picked, pick_time, picked_by, counters, carried, picks, seen, 
 
 
 class Engine(NamedTuple):
-    """The compiled kernel of one (controller, noise form): ``step(st, pr, cs, cp)`` and ``run_until(st, pr, cs, cp, limit)``."""
+    """The compiled kernel of one (controller, noise form): ``step(st, pr, cs, cp)`` and ``run_until(st, pr, cs, cp, limit)``.
+
+    ``sense`` then ``act`` (same arguments) make one ``step`` in two halves: phases 0–1, then phase 2;
+    ``act_sense`` is ``act`` and the next step's ``sense`` in one call (the environments' step).
+    """
 
     step: object
     run_until: object
+    sense: object
+    act: object
+    act_sense: object
 
 
 _ENGINES: dict[tuple, Engine] = {}
@@ -296,6 +303,38 @@ def _build(controller, noise, label: str) -> Engine:
         act_all(k, ks, st, pr, cs, cp)
         counters[STEP] = k + 1
 
+    def sense(st, pr, cs, cp):
+        """The first half of the next step: phases 0 and 1 (what the robots will decide on)."""
+        k = st.tallies.counters[STEP]
+        ks = rng.step_key(pr.world.seed, k)
+        pv = pr.vision
+        if uses_vision and k % pv.vis_every == 0:
+            sw = st.swarm
+            se = st.senses
+            wk = st.work
+            update_vision(ks, sw.xy, sw.heading, sw.mode, pr.world.targets, st.targets.picked, pv.grid_nx, pv.cell,
+                          pr.world.half, pv.cell_start, pv.cell_items, pv.range2, pv.skin, pv.fov_full, pv.fov_half,
+                          pv.fov_bug, pv.p_s2s, pv.p_u2s, se.seen, se.seen_list, se.seen_cnt, wk.scratch, wk.cand,
+                          wk.cand_cnt, wk.cand_at)
+        if uses_sound:
+            communicate(ks, st, pr, cs, cp)
+
+    def act(st, pr, cs, cp):
+        """The second half of a step begun by :func:`sense`: phase 2, then the step count."""
+        counters = st.tallies.counters
+        k = counters[STEP]
+        act_all(k, rng.step_key(pr.world.seed, k), st, pr, cs, cp)
+        counters[STEP] = k + 1
+
+    def act_sense(st, pr, cs, cp):
+        """:func:`act`, then :func:`sense` of the next step unless the run stops; returns whether it sensed."""
+        act(st, pr, cs, cp)
+        counters = st.tallies.counters
+        if counters[STEP] < pr.world.max_steps and counters[PICKED] < pr.world.stop_count:
+            sense(st, pr, cs, cp)
+            return True
+        return False
+
     def run_until(st, pr, cs, cp, step_limit):
         """Step until ``stop_count`` targets are picked or ``step_limit`` steps are done; returns the step count."""
         counters = st.tallies.counters
@@ -308,13 +347,18 @@ def _build(controller, noise, label: str) -> Engine:
     # name, and an index that mentions a controller's records can only be read where that
     # controller is loaded.
     prefix = f"engine_{controller.name}_{controller.identity}_{noise.name}"
-    for fn in (act_all, communicate, step, run_until):
+    for fn in (act_all, communicate, step, run_until, sense, act, act_sense):
         fn.__qualname__ = f"{prefix}.{fn.__name__}"
     act_all = kernel_jit(act_all, inline="always", label=f"act_all[{label}]")
     communicate = kernel_jit(communicate, inline="always", label=f"communicate[{label}]")
     step = kernel_jit(step, inline="always", label=f"step[{label}]")
     run_until = kernel_jit(run_until, label=f"run_until[{label}]")
-    return Engine(step, run_until)
+    # the step split in two halves, for a caller that acts between sensing and acting
+    # (swarmforage.envs); compiled on first use only, run_until does not call them
+    sense = kernel_jit(sense, inline="always", label=f"sense[{label}]")
+    act = kernel_jit(act, inline="always", label=f"act[{label}]")
+    act_sense = kernel_jit(act_sense, label=f"act_sense[{label}]")
+    return Engine(step, run_until, sense, act, act_sense)
 
 
 @kernel_jit(inline="always")
