@@ -141,8 +141,10 @@ class Simulation:
                  prepare_progress=None, controller=None):
         if not isinstance(config, SimConfig):
             raise ConfigError("config", type(config).__name__, "must be a SimConfig")
-        from .controllers import get_controller
+        from .controllers import Controller, get_controller
 
+        if controller is not None and not isinstance(controller, Controller):
+            raise ConfigError("controller", type(controller).__name__, "must be a swarmforage Controller")
         self.config = config
         self.seed = _check_seed(seed)
         # ``controller``: a Controller record run in place of the registered one of
