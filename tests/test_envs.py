@@ -168,6 +168,27 @@ def test_go_home_delivers_at_the_nest():
     assert env.episode.sim.modes[0] == 0 and obs["robot_0"][F["deciding"]] == 0  # searching, turning
 
 
+def test_actions_of_robots_that_do_not_decide_change_nothing():
+    """``deciding == 0`` (pick stop, turn, escape run, pause) means the motion is ignored: two episodes whose
+    non-deciding robots get different motions (same signals) stay identical."""
+    config = SimConfig.from_dict({"swarm": {"n_robots": 12}, "run": {"max_time": 30.0}})
+    envs = [SwarmForagingParallelEnv(config), SwarmForagingParallelEnv(config)]
+    obs = [e.reset(seed=5)[0] for e in envs]
+    draws = np.random.default_rng(1)
+    ignored = 0
+    while envs[0].agents:
+        base = draws.integers(0, 12, 12)
+        other = draws.integers(0, 4, 12)
+        busy = np.array([obs[0][a][F["deciding"]] == 0 for a in envs[0].agents])
+        ignored += int(busy.sum())
+        second = np.where(busy, 3 * other + base % 3, base)  # another motion, the same signal
+        obs = [envs[0].step(dict(zip(envs[0].agents, base.tolist())))[0],
+               envs[1].step(dict(zip(envs[1].agents, second.tolist())))[0]]
+        for a in obs[0]:
+            np.testing.assert_array_equal(obs[0][a], obs[1][a])
+    assert ignored > 1000  # random actions tumble and turn often: the case is well exercised
+
+
 # --------------------------------------------------------------------------- seeding, ends, rendering
 def rollout(env, seed, steps, action_seed=0):
     draws = np.random.default_rng(action_seed)
