@@ -260,3 +260,7 @@ def test_bad_options_name_the_field():
         env.step({a: 12 for a in env.agents})
     with pytest.raises(ConfigError, match="actions"):
         env.step({"robot_0": 0})
+    with pytest.raises(ConfigError, match="seed"):
+        SwarmForagingEnv(SMALL).reset(seed=-1)
+    with pytest.raises(ConfigError, match="pick_reward"):
+        SwarmForagingParallelEnv(SMALL, pick_reward=float("nan"))

@@ -43,12 +43,43 @@ from ..modes import AVOID, SIGNAL_NAMES
 from ..simulation import Simulation
 from .controller import MOTION_NAMES, SCRIPTED, agent_controller
 
-__all__ = ["OBS_FIELDS", "BROADCAST_MODES", "SIGNALS", "Episode", "action_count", "decode_actions"]
+__all__ = ["OBS_FIELDS", "BROADCAST_MODES", "RENDER_MODES", "SIGNALS", "Episode", "check_env_options", "next_seed",
+           "action_count", "decode_actions", "observation_bounds"]
 
 OBS_FIELDS = ("d_repulsion", "d_attraction", "hears_repulsion", "hears_attraction", "found", "target_distance",
               "target_bearing", "carried", "bumped", "nest_distance", "nest_bearing", "deciding")
 BROADCAST_MODES = ("action", "scripted")
 SIGNALS = ("silent",) + SIGNAL_NAMES  # action signal codes 0, 1, 2 = modes.SILENT, REPULSION, ATTRACTION
+RENDER_MODES = ("rgb_array",)
+
+
+def check_env_options(config, broadcast: str, pick_reward: float, render_mode) -> SimConfig:
+    """Validate the options both environments share; returns the config (default :class:`SimConfig`)."""
+    config = SimConfig() if config is None else config
+    if not isinstance(config, SimConfig):
+        raise ConfigError("config", type(config).__name__, "must be a SimConfig")
+    if broadcast not in BROADCAST_MODES:
+        raise ConfigError("broadcast", broadcast, "must be one of " + ", ".join(BROADCAST_MODES))
+    if isinstance(pick_reward, bool) or not isinstance(pick_reward, (int, float)) or not np.isfinite(pick_reward):
+        raise ConfigError("pick_reward", pick_reward, "must be a finite number (reward per target picked)")
+    if render_mode is not None and render_mode not in RENDER_MODES:
+        raise ConfigError("render_mode", render_mode, "must be None or 'rgb_array'")
+    return config
+
+
+def next_seed(rng: np.random.Generator | None, seed) -> tuple[int, np.random.Generator]:
+    """The episode seed and the generator of later ones: ``seed`` if given, else the next draw of ``rng``.
+
+    A given ``seed`` also restarts the sequence (``default_rng(seed)``), so ``reset(seed=s)``
+    followed by plain ``reset()`` calls gives the same episodes every time; with no seed ever
+    given the sequence starts from fresh OS entropy (as Gymnasium's ``np_random``).
+    """
+    if seed is not None:
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= int(seed) < 2**63:
+            raise ConfigError("seed", seed, "must be an integer in [0, 2^63)")
+        return int(seed), np.random.default_rng(int(seed))
+    rng = np.random.default_rng() if rng is None else rng
+    return int(rng.integers(2**63)), rng
 
 
 def action_count(broadcast: str) -> int:

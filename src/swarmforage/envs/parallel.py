@@ -7,42 +7,10 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from ..config import ConfigError, SimConfig
-from .episode import BROADCAST_MODES, OBS_FIELDS, Episode, action_count, observation_bounds
+from .episode import RENDER_MODES, Episode, action_count, check_env_options, next_seed, observation_bounds
 from .render import FrameRenderer
 
-__all__ = ["SwarmForagingParallelEnv", "check_env_options", "next_seed"]
-
-RENDER_MODES = ("rgb_array",)
-
-
-def check_env_options(config, broadcast: str, pick_reward: float, render_mode) -> SimConfig:
-    """Validate the options both environments share; returns the config (default :class:`SimConfig`)."""
-    config = SimConfig() if config is None else config
-    if not isinstance(config, SimConfig):
-        raise ConfigError("config", type(config).__name__, "must be a SimConfig")
-    if broadcast not in BROADCAST_MODES:
-        raise ConfigError("broadcast", broadcast, "must be one of " + ", ".join(BROADCAST_MODES))
-    if isinstance(pick_reward, bool) or not isinstance(pick_reward, (int, float)) or not np.isfinite(pick_reward):
-        raise ConfigError("pick_reward", pick_reward, "must be a finite number (reward per target picked)")
-    if render_mode is not None and render_mode not in RENDER_MODES:
-        raise ConfigError("render_mode", render_mode, "must be None or 'rgb_array'")
-    return config
-
-
-def next_seed(rng: np.random.Generator | None, seed) -> tuple[int, np.random.Generator]:
-    """The episode seed and the generator of later ones: ``seed`` if given, else the next draw of ``rng``.
-
-    A given ``seed`` also restarts the sequence (``default_rng(seed)``), so ``reset(seed=s)``
-    followed by plain ``reset()`` calls gives the same episodes every time; with no seed ever
-    given the sequence starts from fresh OS entropy (as Gymnasium's ``np_random``).
-    """
-    if seed is not None:
-        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= int(seed) < 2**63:
-            raise ConfigError("seed", seed, "must be an integer in [0, 2^63)")
-        return int(seed), np.random.default_rng(int(seed))
-    rng = np.random.default_rng() if rng is None else rng
-    return int(rng.integers(2**63)), rng
-
+__all__ = ["SwarmForagingParallelEnv"]
 
 class SwarmForagingParallelEnv(ParallelEnv):
     """Every robot of a swarm foraging run is an agent (``"robot_0"`` … ``"robot_{n-1}"``).

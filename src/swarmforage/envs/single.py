@@ -17,8 +17,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ..config import ConfigError, SimConfig
-from .episode import Episode, action_count, observation_bounds
-from .parallel import RENDER_MODES, check_env_options
+from .episode import RENDER_MODES, Episode, action_count, check_env_options, next_seed, observation_bounds
 from .render import FrameRenderer
 
 __all__ = ["SwarmForagingEnv"]
@@ -70,10 +69,11 @@ class SwarmForagingEnv(gym.Env):
                 "deciding": bool(sim.deciding[self.learner])}
 
     def reset(self, *, seed=None, options=None):
+        if seed is not None:
+            self.episode_seed, _ = next_seed(None, seed)  # checks it
         super().reset(seed=seed)  # seeds self.np_random when given
-        self.episode_seed = int(seed) if seed is not None else int(self.np_random.integers(2**63))
-        if seed is not None and not 0 <= self.episode_seed < 2**63:
-            raise ConfigError("seed", seed, "must be an integer in [0, 2^63)")
+        if seed is None:
+            self.episode_seed = int(self.np_random.integers(2**63))
         self.episode = Episode(self.config, self.episode_seed, self._learners, self.broadcast, self.pick_reward)
         self._delivered = 0
         return self.episode.observe()[self.learner], self._info()
