@@ -111,7 +111,8 @@ def test_interrupted_and_killed_sweep_resumes_to_the_same_ledger(swept):
     assert swept["int_rc"] == 130 and "rerun the same command" in swept["int_err"]
     assert 0 < swept["after_int"] < swept["after_kill"] < TOTAL  # really stopped mid-way, twice
     assert swept["done_rc"] == 0
-    assert f"{TOTAL}/{TOTAL} runs ({swept['after_kill']} already stored)" in swept["done_err"]
+    final = [line for line in swept["done_err"].splitlines() if f"{TOTAL}/{TOTAL} runs" in line][-1]
+    assert f"{swept['after_kill']} already stored" in final
     assert "runs/s" in swept["done_err"] and "ETA" in swept["done_err"]
     ref, resumed = _ledger(swept["ref"]), _ledger(swept["store"])
     assert len(ref) == TOTAL
@@ -122,7 +123,8 @@ def test_rerunning_a_finished_sweep_runs_nothing(swept, capsys):
     d = swept["dir"]
     before = _ledger(d / "ref.sqlite")
     assert main(["experiment", str(d / "sweep.toml"), "--store", str(d / "ref.sqlite")]) == 0
-    assert f"{TOTAL}/{TOTAL} runs ({TOTAL} already stored)" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert f"{TOTAL}/{TOTAL} runs" in err and f"{TOTAL} already stored" in err
     assert _ledger(d / "ref.sqlite") == before
 
 

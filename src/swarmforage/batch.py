@@ -147,18 +147,12 @@ def sweep(base: SimConfig, axes: Mapping[str, list], reps: int = 3, *, workers: 
         if store is None:
             store = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="swarmforage-sweep-"))) / "runs.sqlite"
         ledger = stack.enter_context(open_store(store))
-        bar = None
+        report = None
         if progress:
-            from .progress import bar as make_bar
+            from .progress import SweepBar
 
-            bar = stack.enter_context(make_bar(len(experiment.specs(options)), name))
-
-        def report(p) -> None:
-            if bar is not None:
-                bar.n = p.done + p.failed
-                bar.set_postfix_str(f"{p.reused} stored, {p.failed} failed" if p.failed else f"{p.reused} stored",
-                                    refresh=False)
-                bar.refresh()
+            report = SweepBar()
+            stack.callback(report.close)
 
         stack.enter_context(_caller_hidden_from_spawn())
         outcome = run_sweep(experiment, ledger, runner, options, progress=report)

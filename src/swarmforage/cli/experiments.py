@@ -6,12 +6,11 @@ Progress goes to stderr (runs done/total, runs per second, ETA); tables to stdou
 from __future__ import annotations
 
 import argparse
-import math
 import sys
-import time
 from pathlib import Path
 
 from ..config import ConfigError
+from ..progress import SweepBar
 
 __all__ = ["register"]
 
@@ -75,35 +74,57 @@ def _executor_factory(args: argparse.Namespace):
 
 
 # --------------------------------------------------------------------------- progress
-class ProgressPrinter:
-    """Prints ``name: done/total runs, x runs/s, ETA`` on stderr (in place on a terminal, else every 10 s)."""
-
-    def __init__(self, stream=None, every: float = 10.0):
-        self.stream = stream or sys.stderr
-        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
-        self.every = every
-        self._last = -math.inf
-
-    def __call__(self, p) -> None:
-        now = time.monotonic()
-        finished = p.done + p.failed >= p.total
-        if not (self.tty or finished or now - self._last >= self.every):
-            return
-        self._last = now
-        eta = "-" if not math.isfinite(p.eta) else _duration(p.eta)
-        failed = f", {p.failed} failed" if p.failed else ""
-        line = (f"{p.experiment}: {p.done}/{p.total} runs ({p.reused} already stored{failed}), "
-                f"{p.rate:.2f} runs/s, ETA {eta}")
-        if self.tty:
-            self.stream.write("\r" + line.ljust(100) + ("\n" if finished else ""))
-        else:
-            self.stream.write(line + "\n")
-        self.stream.flush()
+ProgressPrinter = SweepBar  # the sweeps' progress (experiment, reproduce, demo)
 
 
-def _duration(seconds: float) -> str:
-    s = int(round(seconds))
-    return f"{s // 3600}h{s % 3600 // 60:02d}m" if s >= 3600 else f"{s // 60}m{s % 60:02d}s"
+def prepare_sweep(experiment, store, options, stream=None) -> None:
+    """What the coordinator does before a sweep of simulations, so that its workers only simulate.
+
+    1. Plans, here and with a progress bar, the ALNS routes that the pending ``alns`` runs
+       need and the plan cache lacks. Workers would each plan them unseen (and those that
+       need the same plan would wait for it); planned here, they read the cache. A plan is
+       made once and kept on disk (``$SWARMFORAGE_CACHE``), so this costs time only on a
+       sweep's first start. Dask workers on other machines do not share that folder: they
+       plan again for themselves.
+    2. Says :data:`~swarmforage.progress.COMPILING` when some pending run's kernel has not
+       been compiled on this machine yet (the workers compile it while they start).
+    """
+    import json
+
+    from ..config import SimConfig
+    from ..experiments.runners import run_simulation
+    from ..planning import plan_key
+    from ..planning.cache import default_cache
+    from ..planning.for_config import problem_from_config
+    from ..progress import compiling_note
+    from .plan import PlanProgress
+    from .run import kernel_needs_compiling
+
+    if experiment.run is not run_simulation:
+        return
+    finished = store.keys(experiment.namespace)
+    configs: dict[str, SimConfig] = {}
+    for spec in experiment.specs(options):
+        if spec.run_key not in finished and spec.config_key not in configs:
+            configs[spec.config_key] = SimConfig.from_dict(json.loads(spec.config_json))
+    cache = default_cache()
+    plans: dict[str, tuple] = {}  # plan_key -> (problem, iterations, seed)
+    for config in configs.values():
+        c = config.controller
+        if c.kind == "alns":
+            task = (problem_from_config(config), c.plan_iterations, c.plan_seed)
+            key = plan_key(*task)
+            if key not in plans and not cache.has(*task):
+                plans[key] = task
+    for i, (problem, iterations, seed) in enumerate(plans.values(), 1):
+        printer = PlanProgress(f"{experiment.name}: plan routes {i}/{len(plans)}", stream)
+        try:
+            cache.get(problem, iterations, seed, progress=printer)
+        finally:
+            printer.finish()
+    engines = {(c.controller.kind, c.comm.noise_form): c for c in configs.values()}
+    if any(kernel_needs_compiling(c) for c in engines.values()):
+        compiling_note(stream)
 
 
 def _finish(report) -> int:
@@ -131,7 +152,12 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     experiment.resolve(options)  # reject bad options before opening anything
     factory = _executor_factory(args)
     with open_store(args.store) as store:
-        report = run_sweep(experiment, store, factory(), options, progress=ProgressPrinter())
+        prepare_sweep(experiment, store, options)
+        printer = ProgressPrinter()
+        try:
+            report = run_sweep(experiment, store, factory(), options, progress=printer)
+        finally:
+            printer.close()
     return _finish(report)
 
 
@@ -201,9 +227,13 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         for n in chosen:
             if n not in names():
                 raise ConfigError("--experiments", n, "must be among " + ", ".join(names()))
-    path = reproduce(args.out, _executor_factory(args), quick=args.quick, store=args.store, experiments=chosen,
-                     progress=ProgressPrinter(), reps=args.reps, max_time=args.max_time,
-                     profiles=_split(args.profiles) or ())
+    printer = ProgressPrinter()
+    try:
+        path = reproduce(args.out, _executor_factory(args), quick=args.quick, store=args.store, experiments=chosen,
+                         progress=printer, reps=args.reps, max_time=args.max_time,
+                         profiles=_split(args.profiles) or (), prepare=prepare_sweep)
+    finally:
+        printer.close()
     print(f"wrote {path}", file=sys.stderr)
     return 0
 
@@ -227,7 +257,12 @@ def _cmd_demo(args: argparse.Namespace) -> int:
           f"{DEMO_REPS} repetitions; ledger {store_path}", file=sys.stderr)
     factory = _executor_factory(args)
     with open_store(store_path) as store:
-        report = run_sweep(experiment, store, factory(), options, progress=ProgressPrinter())
+        prepare_sweep(experiment, store, options)
+        printer = ProgressPrinter()
+        try:
+            report = run_sweep(experiment, store, factory(), options, progress=printer)
+        finally:
+            printer.close()
         code = _finish(report)
         if code:
             return code

@@ -6,8 +6,8 @@
                      [--speed V] [--layout CSV] [--starts CSV] [--out routes.csv] [--json]
     swarmforage plan --evaluate FILE.xy|FILE.csv --world One50m [--speed 0.605] --targets 180 --json
 
-Progress (iterations done/total, best makespan, rate, ETA) goes to stderr, at most once a
-second; ``--json`` prints one JSON object on stdout with ``makespan_s``,
+Progress (iterations done/total, best makespan, rate, ETA) goes to stderr
+(:class:`PlanProgress`); ``--json`` prints one JSON object on stdout with ``makespan_s``,
 ``total_distance_m``, ``lower_bound_s`` and ``routes`` (per robot, target indices with
 ``-1`` for each return to the nest).
 """
@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
 
 from ..config import ConfigError, ControllerConfig, RunLimits, SimConfig, SwarmConfig
 from . import UsageError
@@ -97,12 +96,14 @@ def _search(args: argparse.Namespace):
     if not args.no_cache:  # before planning: a plan that cannot be cached is not lost after minutes of search
         require_writable_folder("plan cache ($SWARMFORAGE_CACHE)", cache_dir())
     progress = None if args.quiet else PlanProgress()
-    if args.no_cache:
-        result = plan(problem, iterations=args.iterations, seed=args.seed, progress=progress)
-    else:
-        result = PlanCache().get(problem, args.iterations, args.seed, progress=progress)
-    if progress is not None:
-        progress.finish()
+    try:
+        if args.no_cache:
+            result = plan(problem, iterations=args.iterations, seed=args.seed, progress=progress)
+        else:
+            result = PlanCache().get(problem, args.iterations, args.seed, progress=progress)
+    finally:
+        if progress is not None:
+            progress.finish()
     return problem, result.to_dict()
 
 
@@ -150,25 +151,28 @@ def _summary(out: dict, args: argparse.Namespace) -> None:
 
 
 class PlanProgress:
-    """Progress on stderr: at most once a second, carriage-return lines on a terminal."""
+    """The planner's progress as a :func:`~swarmforage.progress.bar` on stderr::
 
-    def __init__(self, every_s: float = 1.0):
-        self._every = every_s
-        self._last = -float("inf")
-        self._tty = sys.stderr.isatty()
-        self._printed = False
+        plan: 1200/5000 iterations |####            | 480.00 iterations/s, ETA 00:07, best makespan 812.40 s
+
+    Called as the planner's ``progress(done, total, best_makespan_s, elapsed_s)``. The bar
+    starts at the first report, so the one-off compilation of the planner's kernels is not
+    in its rate or ETA. ``finish()`` writes the final line.
+    """
+
+    def __init__(self, desc: str = "plan", stream=None):
+        self._desc = desc
+        self._stream = stream
+        self._bar = None
 
     def __call__(self, done: int, total: int, best_makespan: float, elapsed: float) -> None:
-        now = time.perf_counter()
-        if now - self._last < self._every and done < total:
-            return
-        self._last = now
-        rate = done / elapsed if elapsed > 0 else 0.0
-        eta = f"{(total - done) / rate:.0f} s" if rate > 0 else "--"
-        line = f"plan: {done}/{total} iterations, best makespan {best_makespan:.2f} s, {rate:.0f} it/s, ETA {eta}"
-        print(("\r" + line) if self._tty else line, end="" if self._tty else "\n", file=sys.stderr, flush=True)
-        self._printed = True
+        from ..progress import advance, bar
+
+        if self._bar is None:
+            self._bar = bar(total, self._desc, unit="iterations", initial=done, stream=self._stream)
+        advance(self._bar, done, f"best makespan {best_makespan:.2f} s")
 
     def finish(self) -> None:
-        if self._tty and self._printed:
-            print(file=sys.stderr)
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None

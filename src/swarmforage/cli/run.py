@@ -143,7 +143,6 @@ def cmd_run(args) -> int:
     config = config_from_args(args)
     if args.seed < 0:
         raise ConfigError("--seed", args.seed, "must be a non-negative integer")
-    progress = None if args.json else _live_progress(config)
     record_every = args.record_every if args.record or args.view else None
     if args.record:
         _check_writable(args.record)
@@ -160,10 +159,17 @@ def cmd_run(args) -> int:
         from .plan import PlanProgress
 
         printer = None if args.json else PlanProgress()
-        routes = get_controller("alns").prepare(config, progress=printer)
-        if printer is not None:
-            printer.finish()
-    result = simulate(config, args.seed, record_every=record_every, progress=progress, routes=routes)
+        try:
+            routes = get_controller("alns").prepare(config, progress=printer)
+        finally:
+            if printer is not None:
+                printer.finish()
+    progress = None if args.json else RunProgress(config)
+    try:
+        result = simulate(config, args.seed, record_every=record_every, progress=progress, routes=routes)
+    finally:
+        if progress is not None:
+            progress.close()
     if args.record:
         from ..recording import save
 
@@ -175,8 +181,6 @@ def cmd_run(args) -> int:
     if args.json:
         print(result.to_json())
         return 0
-    if sys.stderr.isatty():
-        sys.stderr.write("\n")
     t90 = f"{result.t_90:.1f} s" if result.t_90 is not None else "not reached (censored)"
     print(f"{config.label} on {config.world.name}, {config.swarm.n_robots} robots, seed {args.seed}")
     print(f"  {result.time_metric:<9} {t90}")
@@ -202,18 +206,54 @@ def _check_writable(path: str) -> None:
         raise ConfigError("--record", path, "must end in .npz")
 
 
-def _live_progress(config: SimConfig):
-    """A progress callback that rewrites one stderr line: picked, simulated time, speed."""
-    tty = sys.stderr.isatty()
+def kernel_needs_compiling(config: SimConfig) -> bool:
+    """Whether this process will compile ``config``'s engine on its first step (see :func:`~swarmforage.progress.needs_compiling`)."""
+    from ..controllers import get_controller
+    from ..engine.kernel import compile_engine
+    from ..models.noise import noise_form
+    from ..progress import needs_compiling
 
-    def show(p) -> None:
-        rate = p.sim_time / p.wall_time if p.wall_time > 0 else 0.0
-        line = (f"  picked {p.picked:4d}/{p.stop_count}  t = {p.sim_time:8.1f} s  "
-                f"{rate:8.0f}x real time  {p.robot_steps / max(p.wall_time, 1e-9) / 1e6:6.2f} M robot-steps/s")
-        sys.stderr.write(("\r" + line) if tty else (line + "\n"))
-        sys.stderr.flush()
+    return needs_compiling(compile_engine(get_controller(config.controller.kind),
+                                          noise_form(config.comm.noise_form)).run_until)
 
-    return show
+
+class RunProgress:
+    """The live progress of one run, a :func:`~swarmforage.progress.bar` on stderr::
+
+        picked: 42/180 targets |####            | 0.61 targets/s, ETA 03:46, t = 310.0 s, 4.5e+03x real time, 6.10 M robot-steps/s
+
+    Called with the simulation's :class:`~swarmforage.simulation.Progress`. The bar starts at
+    the first report (after the first ``progress_every`` simulated seconds), so its rate, ETA
+    and speeds measure the running kernel, never numba's one-off compilation or cache load;
+    when the kernel has to be compiled first, :data:`~swarmforage.progress.COMPILING` is said
+    before the run starts instead of a misleading estimate.
+    """
+
+    def __init__(self, config: SimConfig, stream=None):
+        from ..progress import compiling_note
+
+        self._stream = stream
+        self._bar = None
+        self._since: tuple[float, float, int] = (0.0, 0.0, 0)  # (sim s, wall s, robot-steps) at the first report
+        if kernel_needs_compiling(config):
+            compiling_note(stream)
+
+    def __call__(self, p) -> None:
+        from ..progress import advance, bar
+
+        if self._bar is None:
+            self._bar = bar(p.stop_count, "picked", unit="targets", initial=p.picked, stream=self._stream)
+            self._since = (p.sim_time, p.wall_time, p.robot_steps)
+            advance(self._bar, p.picked, f"t = {p.sim_time:.1f} s")
+            return
+        sim0, wall0, steps0 = self._since
+        wall = max(p.wall_time - wall0, 1e-9)
+        advance(self._bar, p.picked, f"t = {p.sim_time:.1f} s, {(p.sim_time - sim0) / wall:.3g}x real time, "
+                                     f"{(p.robot_steps - steps0) / wall / 1e6:.2f} M robot-steps/s")
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
 
 
 def cmd_worlds(args) -> int:

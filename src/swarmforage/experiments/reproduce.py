@@ -26,7 +26,7 @@ from typing import Callable, Sequence
 
 from ..config import PROFILES, ConfigError
 from ..executors import Executor
-from ..store import open_store
+from ..store import Store, open_store
 from ..version import code_version
 from .base import Experiment, GridOptions
 from .claims import ClaimResult, check_claims, claims_of
@@ -67,11 +67,14 @@ def _figure_name(e: Experiment, profile: str = "paper") -> str:
 def reproduce(out: str | Path, executor_factory: Callable[[], Executor], quick: bool = False,
               store: str | Path | None = None, experiments: tuple[str, ...] | None = None,
               progress: Callable[[Progress], None] | None = None, reps: int | None = None,
-              max_time: float | None = None, profiles: Sequence[str] = ("paper",)) -> Path:
+              max_time: float | None = None, profiles: Sequence[str] = ("paper",),
+              prepare: Callable[[Experiment, Store, GridOptions], None] | None = None) -> Path:
     """Run ``experiments`` (default: all registered) under each of ``profiles`` into ``store``; write tables,
     figures and the report.
 
     ``reps`` and ``max_time`` (s), when given, replace every experiment's own (quick) values.
+    ``prepare(experiment, store, options)``, when given, is called before each sweep (the CLI
+    plans missing ALNS routes there, with progress).
 
     Returns the report's path. Interrupting (Ctrl-C) keeps the finished runs; rerunning
     continues.
@@ -97,6 +100,8 @@ def reproduce(out: str | Path, executor_factory: Callable[[], Executor], quick: 
         for e in chosen:
             options = GridOptions(quick=quick, reps=reps, max_time=max_time, profile=profile)
             with open_store(store_path) as st:
+                if prepare is not None:
+                    prepare(e, st, options)
                 report = run_sweep(e, st, executor_factory(), options, progress=progress)
             if report.interrupted:
                 raise KeyboardInterrupt

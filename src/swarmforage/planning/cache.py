@@ -66,6 +66,14 @@ class PlanCache:
             return None
         return cache_dir() if self._folder is None else Path(self._folder)
 
+    def has(self, problem: Problem, iterations: int, seed: int) -> bool:
+        """Whether :meth:`get` would return without planning (the plan is in memory or a valid file)."""
+        key = plan_key(problem, iterations, seed)
+        if key in self._memory:
+            return True
+        folder = self.folder()
+        return folder is not None and self._load(folder / f"{key}.json", key, problem) is not None
+
     def get(self, problem: Problem, iterations: int, seed: int, progress: Progress | None = None) -> Plan:
         """The plan for ``(problem, iterations, seed)``, planned only on a miss."""
         key = plan_key(problem, iterations, seed)

@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import math
 import os
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -44,6 +43,7 @@ import numpy as np
 
 from ..atomic import atomic_path
 from ..config import ConfigError
+from ..progress import bar as progress_bar
 from ..recording import Recording, check_writable, load
 from .scene import Scene, make_axes
 
@@ -111,40 +111,6 @@ def _check_args(out, fps, speed, size) -> tuple[Path, str]:
     if isinstance(size, bool) or not isinstance(size, int) or not 64 <= size <= 4096 or size % 2:
         raise ConfigError("size", size, "must be an even integer number of pixels in [64, 4096]")
     return path, fmt
-
-
-# --------------------------------------------------------------------------- progress
-class _Progress:
-    """``[####....] 120/400 frames  31.5 frames/s  ETA 9 s`` on stderr.
-
-    On a terminal one line is rewritten at most 10 times a second; into a file or pipe a
-    new line is written at most every 5 s, and always at the end.
-    """
-
-    def __init__(self, total: int, stream: IO[str] | None, label: str):
-        self.total, self.stream, self.label = total, stream, label
-        self.start = time.perf_counter()
-        tty = stream is not None and getattr(stream, "isatty", lambda: False)()
-        self.every, self.lead, self.tail = (0.1, "\r", "") if tty else (5.0, "", "\n")
-        self.last = -math.inf if tty else self.start  # a log gets its first line after 5 s
-
-    def __call__(self, done: int) -> None:
-        if self.stream is None:
-            return
-        now = time.perf_counter()
-        if done < self.total and now - self.last < self.every:
-            return
-        self.last = now
-        elapsed = now - self.start
-        rate = done / elapsed if elapsed > 0 else 0.0
-        eta = (self.total - done) / rate if rate > 0 else float("nan")
-        width = 24
-        fill = int(width * done / max(1, self.total))
-        bar = "#" * fill + "." * (width - fill)
-        eta_s = f"ETA {eta:4.0f} s" if math.isfinite(eta) else "ETA    ? s"
-        end = "\n" if done >= self.total else self.tail
-        self.stream.write(f"{self.lead}{self.label} [{bar}] {done}/{self.total} frames  {rate:5.1f} frames/s  {eta_s}{end}")
-        self.stream.flush()
 
 
 # --------------------------------------------------------------------------- rendering
@@ -351,7 +317,7 @@ def animate(recording_or_path: Recording | str | os.PathLike, out: str | os.Path
                           f"{len(indices) * width * height / 1e9:.1f} GB of memory (limit {_GIF_MAX_BYTES / 1e9:g} GB): "
                           "write .mp4, or raise --speed or lower --size")
     # write beside the target and rename at the end: a failed or interrupted render leaves `out` as it was
-    bar = _Progress(len(indices), (progress_stream or sys.stderr) if progress else None, f"animate {path.name}")
+    bar = progress_bar(len(indices), f"animate {path.name}", unit="frames", disable=not progress, stream=progress_stream)
     writer = None
     try:
         with atomic_path(path) as partial:
@@ -361,10 +327,12 @@ def animate(recording_or_path: Recording | str | os.PathLike, out: str | os.Path
                     writer.repeat()
                 else:
                     writer.write(rgba)
-                bar(k + 1)
+                bar.update(1)
             writer.close()
             writer = None
+        bar.close()
     except BaseException as exc:
+        bar.close()
         if writer is not None:
             writer.abort()
         if isinstance(exc, OSError):
