@@ -1,4 +1,4 @@
-# swarmforage: `make demo` runs the main job, `make test` runs the tests.
+# swarmforage: `make demo` runs the main job, `make test` type-checks src/ (mypy) and runs the tests.
 # Both create and use the project's virtual environment (.venv) by themselves.
 PYTHON ?= python3
 VENV := .venv
@@ -19,6 +19,7 @@ demo: install
 	$(BIN)/swarmforage demo
 
 test: install
+	$(BIN)/mypy src
 	$(BIN)/python -m pytest -q
 
 bench: install

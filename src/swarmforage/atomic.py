@@ -58,7 +58,7 @@ def _commit(tmp: str, path: Path) -> None:
         raise OutputError(path, _reason(exc)) from None
 
 
-def atomic_write(path: str | os.PathLike, write: Callable[[IO], None], binary: bool = True) -> Path:
+def atomic_write(path: str | os.PathLike, write: Callable[[IO], object], binary: bool = True) -> Path:
     """Call ``write(fh)`` on a temporary file beside ``path``, then ``os.replace`` it onto ``path``.
 
     The temporary file is removed if anything fails; a failure of the file system raises
@@ -68,7 +68,7 @@ def atomic_write(path: str | os.PathLike, write: Callable[[IO], None], binary: b
     path = Path(path)
     fd, tmp = _make_temp(path)
     try:
-        with os.fdopen(fd, "wb" if binary else "w", **({} if binary else {"newline": ""})) as fh:
+        with (os.fdopen(fd, "wb") if binary else os.fdopen(fd, "w", newline="")) as fh:
             write(fh)
         _commit(tmp, path)
     except OSError as exc:

@@ -73,7 +73,7 @@ PROFILES = ("paper", "original")
 CONTROLLERS = ("rw", "repatt", "alns")
 BROADCAST_RULES = ("paper", "original")
 ESCAPE_RUNS = ("every_bump", "homing_or_abandon")
-NOISE_FORMS = ("paper", "original")
+NOISE_FORMS: tuple[str, ...] = ("paper", "original")
 VISION_RATES_HZ = (40.0, 20.0, 10.0, 8.0, 5.0, 4.0, 2.0, 1.0)
 
 
@@ -584,7 +584,7 @@ class SimConfig:
         """
         merged: dict[str, Any] = {"profile": profile}  # from_dict applies the profile's switches first
         for name in _SECTIONS:
-            merged[name] = dict(sections.pop(name, None) or {})
+            merged[name] = dict(sections.pop(name, {}) or {})
         if sections:
             raise ConfigError("config", sorted(sections), "unknown sections; allowed: " + ", ".join(_SECTIONS))
         return cls.from_dict(merged)

@@ -36,7 +36,7 @@ import os
 import signal
 import traceback
 from dataclasses import dataclass
-from typing import Callable, Iterable, Iterator, Sequence
+from typing import Any, Callable, Iterable, Iterator, Sequence
 
 from .config import ConfigError
 
@@ -245,8 +245,8 @@ class DaskExecutor(Executor):
         self.worker_timeout = _check_seconds("--worker-timeout", worker_timeout)
         self.connect_timeout = _check_seconds("connect timeout", connect_timeout)
         self._notify = notify or _to_stderr
-        self._client = None
-        self._cluster = None
+        self._client: Any = None  # distributed.Client once started
+        self._cluster: Any = None  # distributed.LocalCluster when none was given
 
     def start(self, warm: Callable[[], None] | None = None) -> None:
         import logging
@@ -422,7 +422,7 @@ def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT_S) -> None:
 
 def _windowed(submit, chunks: Iterable[Sequence[RunItem]], window: int, wait_some) -> Iterator[list[Outcome]]:
     """Keep at most ``window`` chunks in flight; yield each chunk's outcomes as it finishes."""
-    pending = set()
+    pending: set[Any] = set()  # the futures in flight
     source = iter(chunks)
     exhausted = False
     try:

@@ -209,7 +209,7 @@ def save(recording: Recording, path: str | os.PathLike) -> Path:
 
     out = Path(path)
     check_writable(out, "recording file")
-    payload = {
+    payload: dict[str, Any] = {
         "format": np.array(FORMAT_NAME),
         "format_version": np.array(FORMAT_VERSION, dtype=np.int64),
         "config_json": np.array(recording.config.to_json()),
@@ -274,7 +274,7 @@ def load(path: str | os.PathLike) -> Recording:
             raise ConfigError(f"{src}: {name}", f"shape {np.shape(data[name])}", "must be a single number")
 
     check_arrays({k: data[k] for k in (*_FRAME_DTYPES, "targets")}, src)
-    arrays = {k: np.asarray(data[k], dtype=dt) for k, dt in _FRAME_DTYPES.items()}
+    arrays: dict[str, np.ndarray] = {k: np.asarray(data[k], dtype=dt) for k, dt in _FRAME_DTYPES.items()}
     return Recording(
         **arrays,
         targets=np.asarray(data["targets"], dtype=np.float64),

@@ -35,13 +35,14 @@ import zlib
 from typing import Any, Mapping
 
 import numpy as np
+import numpy.typing as npt
 
 __all__ = ["pack", "unpack", "compress_text", "decompress_text", "CONTEXT_FIELDS"]
 
 #: Result keys that may come from the run's ledger columns instead of the payload.
 CONTEXT_FIELDS = ("t_90", "t_end", "censored", "seed", "version", "config")
 
-_INT_TYPES = (np.int8, np.int16, np.int32, np.int64)
+_INT_TYPES: tuple[type[np.signedinteger], ...] = (np.int8, np.int16, np.int32, np.int64)
 
 
 def _dumps(data: Any) -> str:
@@ -72,7 +73,7 @@ def _planes(a: np.ndarray) -> bytes:
     return b.reshape(-1, a.dtype.itemsize).T.tobytes()
 
 
-def _from_planes(raw: bytes, dtype: np.dtype, count: int) -> np.ndarray:
+def _from_planes(raw: bytes, dtype: npt.DTypeLike, count: int) -> np.ndarray:
     size = np.dtype(dtype).itemsize
     b = np.frombuffer(raw, dtype=np.uint8).reshape(size, count).T
     return np.ascontiguousarray(b).view(np.dtype(dtype).newbyteorder("<")).ravel()
@@ -109,6 +110,8 @@ def _decode_array(code: str, raw: bytes, count: int, step: float | None) -> list
         return [None if not math.isfinite(v) else float(v) for v in a.view("<f8")]
     if kind == "i":
         return [int(v) for v in a]
+    if step is None:  # whole step counts ("s") are only written when the run's dt is known
+        raise ValueError(f"array code {code!r} needs the time step")
     return [None if k < 0 else float(k) * step for k in a.tolist()]
 
 
@@ -130,8 +133,9 @@ def _rest_key(node: dict, step: float | None, total: Any) -> str | None:
     if len(node) < 2 or not isinstance(total, float) or not all(isinstance(v, list) for v in node.values()):
         return None
     k_total = _steps([total], step)
-    counts = {key: _steps(v, step) for key, v in node.items()}
-    if k_total is None or any(c is None for c in counts.values()) or len({c.size for c in counts.values()}) != 1:
+    maybe = {key: _steps(v, step) for key, v in node.items()}
+    counts = {key: c for key, c in maybe.items() if c is not None}
+    if k_total is None or len(counts) != len(maybe) or len({c.size for c in counts.values()}) != 1:
         return None
     if not np.all(sum(counts.values()) == k_total[0]):
         return None
@@ -199,9 +203,11 @@ def _join(node: Any, scalars: list, arrays: list, context: Mapping[str, Any], st
                 a = np.asarray(out[other], dtype=np.int64)
                 out[k] = np.bincount(a[a >= 0], minlength=int(length)).tolist()
             if v == "r":
+                if step is None:  # "r" is only written when the run's dt is known
+                    raise ValueError(f"layout mark 'r' of {k!r} needs the time step")
                 k_total = int(np.rint(context["t_end"] / step))
                 used = sum(np.rint(np.array(a, dtype=float) / step).astype(np.int64) for a in out.values())
-                out[k] = [float(c) * step for c in (k_total - used).tolist()]
+                out[k] = [float(c) * step for c in np.asarray(k_total - used).tolist()]
         return {k: out[k] for k in node}
     if node == "v":
         return scalars.pop()

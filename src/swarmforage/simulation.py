@@ -325,6 +325,7 @@ def _recording(sim: Simulation, frames: list[tuple]):
     from .recording import Recording
 
     w = sim.config.world
+    assert w.arena_side is not None  # WorldConfig fills it from the named world on construction
     return Recording(
         times=np.array([f[0] for f in frames]) * sim.config.run.dt,
         pos=np.stack([f[1] for f in frames]), heading=np.stack([f[2] for f in frames]),

@@ -158,9 +158,12 @@ def cmd_run(args) -> int:
         from ..controllers import get_controller
         from .plan import PlanProgress
 
+        prepare = get_controller("alns").prepare
+        if prepare is None:  # the route controller plans in its preparation step
+            raise RuntimeError("the alns controller has no preparation step")
         printer = None if args.json else PlanProgress()
         try:
-            routes = get_controller("alns").prepare(config, progress=printer)
+            routes = prepare(config, progress=printer)
         finally:
             if printer is not None:
                 printer.finish()

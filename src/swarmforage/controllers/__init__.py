@@ -64,7 +64,8 @@ def _source_of(controller: Controller) -> str | None:
     for name, value in vars(mod).items():
         if value is controller:
             path = getattr(mod, "__file__", None)
-            if getattr(mod, "__spec__", None) is not None and mod.__spec__.name == module and \
+            mod_spec = getattr(mod, "__spec__", None)
+            if mod_spec is not None and mod_spec.name == module and \
                     not module.startswith("swarmforage_user_"):
                 return f"{module}:{name}"
             return f"{path}:{name}" if path else None
@@ -93,6 +94,8 @@ def load_controller(spec: str) -> Controller:
         module = sys.modules.get(module_name)
         if module is None:
             file_spec = importlib.util.spec_from_file_location(module_name, path)
+            if file_spec is None or file_spec.loader is None:
+                raise ConfigError("--controller", spec, f"{path} cannot be imported as a Python module")
             module = importlib.util.module_from_spec(file_spec)
             sys.modules[module_name] = module
             try:

@@ -45,7 +45,8 @@ def stable_dispatcher(dispatcher, label: str | None = None):
 
 def kernel_jit(fn=None, *, label: str | None = None, **options):
     """``numba.njit(cache=True, _nrt=False, **options)``, usable bare or with options, with a stable identity."""
-    decorate = njit(cache=True, _nrt=False, **options)
+    # _nrt is a private numba flag (module docstring) that numba's type hints do not list
+    decorate = njit(cache=True, _nrt=False, **options)  # type: ignore[call-overload]
 
     def wrap(f):
         return stable_dispatcher(decorate(f), label)

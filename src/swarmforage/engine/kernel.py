@@ -39,7 +39,7 @@ compilation short (docs/performance.md).
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Callable, NamedTuple
 
 from .avoidance import avoidance_turn
 from ..core import rng
@@ -112,8 +112,8 @@ def grab(i, t, k, picked, pick_time, picked_by, counters, carried, picks, seen, 
 class Engine(NamedTuple):
     """The compiled kernel of one (controller, noise form): ``step(st, pr, cs, cp)`` and ``run_until(st, pr, cs, cp, limit)``."""
 
-    step: object
-    run_until: object
+    step: Callable[..., None]  # numba dispatchers
+    run_until: Callable[..., int]
 
 
 _ENGINES: dict[tuple, Engine] = {}

@@ -184,12 +184,14 @@ def build_params(config: SimConfig, seed: int) -> Params:
     b = engine_behaviour(config)
     targets = np.ascontiguousarray(resolve_targets(w), dtype=np.float64)
     T = targets.shape[0]
-    nx, cell, cstart, citems = build_grid(targets, w.arena_side, v.range_m + VISION_SKIN)
-    diag = math.sqrt(2.0) * w.arena_side
+    side = w.arena_side
+    assert side is not None  # WorldConfig fills it from the named world on construction
+    nx, cell, cstart, citems = build_grid(targets, side, v.range_m + VISION_SKIN)
+    diag = math.sqrt(2.0) * side
     step_len = sw.speed * run.dt
     robot_skin = max(ROBOT_SKIN, 4.0 * step_len)  # skin/2 - step >= step > 0
     world = WorldParams(
-        seed=np.uint64(seed), n=sw.n_robots, T=T, dt=run.dt, half=w.arena_side / 2.0, radius=sw.radius,
+        seed=np.uint64(seed), n=sw.n_robots, T=T, dt=run.dt, half=side / 2.0, radius=sw.radius,
         nest_radius=w.nest_radius, home_radius=w.home_radius, pick_radius=w.pick_radius,
         pick_half_angle=math.radians(w.pick_half_angle_deg),
         step_len=step_len, turn_step=sw.turn_rate * run.dt, turn_threshold=sw.turn_threshold,

@@ -196,15 +196,15 @@ class Experiment:
         """Apply defaults (quick ones under ``--quick``) and check ``--worlds`` / ``--algorithms``."""
         o = options or GridOptions()
         q = self.quick if o.quick else None
-        worlds = self._choose("--worlds", o.worlds, self.worlds, (q.worlds if q else None) or self.default_worlds)
+        worlds = self._choose("--worlds", o.worlds, self.worlds, (q.worlds if q else None) or self.default_worlds or ())
         algorithms = self._choose("--algorithms", o.algorithms, self.algorithms,
-                                  (q.algorithms if q else None) or self.default_algorithms)
+                                  (q.algorithms if q else None) or self.default_algorithms or ())
         reps = o.reps or (q.reps if q else self.default_reps)
         max_time = o.max_time if o.max_time is not None else (q.max_time if q else None)
         return Resolved(reps=reps, worlds=worlds, algorithms=algorithms, quick=o.quick, max_time=max_time,
                         profile=o.profile)
 
-    def _choose(self, flag: str, given, allowed: tuple[str, ...], default: tuple[str, ...]) -> tuple[str, ...]:
+    def _choose(self, flag: str, given, allowed: tuple[str, ...] | None, default: tuple[str, ...]) -> tuple[str, ...]:
         if given is None:
             return tuple(default)
         if not allowed:

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable, Iterable, Sequence
+from typing import Callable, Collection, Iterable, Sequence
 
 import numpy as np
 
@@ -120,7 +120,7 @@ def _inside(value: float, low: float, high: float, tolerance: float = ROUNDING) 
     return math.isfinite(low) and math.isfinite(high) and low - tolerance <= value <= high + tolerance
 
 
-def _coverage(worlds: Sequence[str], of: Sequence[str] = WORLDS) -> str:
+def _coverage(worlds: Sequence[str], of: Collection[str] = WORLDS) -> str:
     return "" if len(worlds) == len(of) else f"over {len(worlds)} of the study's {len(of)} worlds"
 
 
@@ -315,7 +315,7 @@ def _noise_cost(tab: Table) -> Finding:
             cost[w] = 1.0 - (1.0 - a[0]) / (1.0 - b[0])
     if not cost:
         return _unmeasured()
-    lo_w, hi_w = min(cost, key=cost.get), max(cost, key=cost.get)
+    lo_w, hi_w = min(cost, key=lambda w: cost[w]), max(cost, key=lambda w: cost[w])
     ok = (abs(cost[lo_w] - 0.08) <= FIGURE_TOLERANCE and abs(cost[hi_w] - 0.43) <= FIGURE_TOLERANCE)
     return Finding("agrees" if ok else "differs",
                    f"from {cost[lo_w]:.0%} ({lo_w}) to {cost[hi_w]:.0%} ({hi_w})",
@@ -444,12 +444,12 @@ def _v1d_rises(tab: Table) -> Finding:
 def _v1d_40hz(tab: Table) -> Finding:
     rows = _v1d(tab)
     idx = _index(rows, "rate_hz", "p_s2s", "p_u2s")
-    diffs = {"outer": [], "middle": []}
+    diffs: dict[str, list[float]] = {"outer": [], "middle": []}
     for r in rows:
         if r["rate_hz"] != 40.0:
             continue
-        slow = [idx.get((rate, r["p_s2s"], r["p_u2s"])) for rate in (1.0, 4.0)]
-        slow = [s["forward_share"] for s in slow if s]
+        slower = [idx.get((rate, r["p_s2s"], r["p_u2s"])) for rate in (1.0, 4.0)]
+        slow = [s["forward_share"] for s in slower if s]
         if slow:
             band = "outer" if r["p_s"] < 0.2 or r["p_s"] > 0.9 else "middle"
             diffs[band].append(r["forward_share"] - float(np.mean(slow)))
@@ -520,7 +520,7 @@ def _vf_rw_hurt(tab: Table) -> Finding:
     cells = {k: v for k, v in cells.items() if math.isfinite(v)}
     if not cells:
         return _unmeasured()
-    worst = max(cells, key=cells.get)
+    worst = max(cells, key=lambda c: cells[c])
     high = [(w, rate, _slowdown(rows, "rw", w, rate, p_min=0.2)) for w in ("One50m", "One100m") for rate in (4.0, 40.0)]
     high = [h for h in high if math.isfinite(h[2])]
     calm = all(h[2] <= 1.0 + FIGURE_TOLERANCE for h in high)

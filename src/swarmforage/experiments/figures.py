@@ -78,7 +78,7 @@ def mark_bounds(bars, bounds: Sequence[str | None]) -> bool:
     return marked
 
 
-def world_dots(ax, x: Sequence[float], groups: Sequence[Sequence[dict]], value: str = "normalised") -> None:
+def world_dots(ax, x: Sequence[float] | np.ndarray, groups: Sequence[Sequence[dict]], value: str = "normalised") -> None:
     """One dot per world over each bar (``groups[i]`` = the rows of bar ``i``), hollow where censoring makes it a bound."""
     labelled = False
     for xi, rows in zip(x, groups):

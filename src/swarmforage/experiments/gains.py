@@ -45,6 +45,10 @@ KEYS = ("world", "algorithm", "gains")
 
 def combinations(quick: bool = False) -> list[str]:
     """The gain combinations in notation ``A{a_m}m{a_d}d-R{r_m}m{r_d}d``, RW (all 1) first."""
+    am: tuple[int, ...]
+    rm: tuple[int, ...]
+    ad: tuple[int, ...]
+    rd: tuple[int, ...]
     if quick:
         (am, rm), (ad, rd) = QUICK_MULTIPLIERS, QUICK_DIVISORS
     else:

@@ -53,9 +53,9 @@ def table(runs) -> Table:
     per_run = []
     for labels, rs in group_runs(runs, KEYS):
         ref = best.get(labels["algorithm"])
-        for r in rs:
-            per_run.append({**labels, "rep": r.rep, "censored": r.censored,
-                            "normalised_time": r.time / ref["mean_t90"] if ref else math.nan})
+        for run in rs:
+            per_run.append({**labels, "rep": run.rep, "censored": run.censored,
+                            "normalised_time": run.time / ref["mean_t90"] if ref and run.time is not None else math.nan})
     return Table("robustness", "robustness: t_90 per world relative to each algorithm's best world (the study's Fig. 7)",
                  (Part("per_world", KEYS + TIME_COLUMNS + NORM_COLUMNS, tuple(rows),
                        "per algorithm and world, normalised by the algorithm's best world"),

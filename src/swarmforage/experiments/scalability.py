@@ -33,7 +33,7 @@ from .base import Experiment, GridPoint, QuickSettings, Resolved
 from .configs import point_config
 from .figures import legend_outside, panel_axes
 from .stats import ratio_ci, summarise_times
-from .tables import Part, Table, check_one_config, group_runs, ratio_bound
+from .tables import Part, Table, check_one_config, group_runs, ratio_bound, result_of
 
 __all__ = ["EXPERIMENT", "SIZES", "TP", "REFERENCE_SIZE", "size_limit", "grid", "table", "plot", "pick_time"]
 
@@ -87,7 +87,7 @@ def table(runs) -> Table:
     for labels, rs in groups:
         times, cens = [], []
         for r in rs:
-            t = pick_time(r.result)
+            t = pick_time(result_of(r))
             times.append(t if t is not None else r.t_end)
             cens.append(t is None)
         s = summarise_times(times, cens)
@@ -96,16 +96,16 @@ def table(runs) -> Table:
         rows.append({**labels, "runs": s.runs, "censored": s.censored, "mean_t_tp": s.mean, "ci_low": s.low,
                      "ci_high": s.high, "E_n": e_n, "E_n_low": e_lo, "E_n_high": e_hi,
                      "E_bound": "<=" if s.censored else None})
-    for r in rows:
-        s1 = summaries.get((r["world"], r["algorithm"], 1))
-        sn = summaries[(r["world"], r["algorithm"], r["n_robots"])]
+    for row in rows:
+        s1 = summaries.get((row["world"], row["algorithm"], 1))
+        sn = summaries[(row["world"], row["algorithm"], row["n_robots"])]
         if s1 is None:
-            r.update({"E_r": math.nan, "E_r_low": math.nan, "E_r_high": math.nan, "E_r_bound": None})
+            row.update({"E_r": math.nan, "E_r_low": math.nan, "E_r_high": math.nan, "E_r_bound": None})
             continue
-        n = r["n_robots"]
+        n = row["n_robots"]
         ratio, low, high = ratio_ci(s1, sn) if n != 1 else (1.0, 1.0, 1.0)  # E_r = t_1 / (n t_n); E_1 = 1 exactly
-        r.update({"E_r": ratio / n, "E_r_low": low / n, "E_r_high": high / n,
-                  "E_r_bound": None if n == 1 else ratio_bound(s1.censored > 0, sn.censored > 0)})
+        row.update({"E_r": ratio / n, "E_r_low": low / n, "E_r_high": high / n,
+                    "E_r_bound": None if n == 1 else ratio_bound(s1.censored > 0, sn.censored > 0)})
     columns = KEYS + ("runs", "censored", "mean_t_tp", "ci_low", "ci_high", "E_n", "E_r", "E_r_low", "E_r_high",
                       "E_r_bound")
     return Table("scalability", f"scalability: relative efficiency E_r = E_n / E_1, E_n = tp/(n t_tp), tp = {TP} "

@@ -44,7 +44,7 @@ class MeanCI:
         return (self.high - self.low) / 2.0
 
 
-def mean_ci(values: Sequence[float], confidence: float = CONFIDENCE) -> MeanCI:
+def mean_ci(values: Sequence[float | None], confidence: float = CONFIDENCE) -> MeanCI:
     """``x̄ ± t_{(1+c)/2, k−1} · s/√k`` (see the module docstring)."""
     from scipy.stats import t as student_t
 
@@ -78,8 +78,8 @@ class TimeSummary:
         return self.censored > 0
 
 
-def summarise_times(times: Sequence[float], censored: Sequence[bool]) -> TimeSummary:
-    """Summary of per-run times ``times`` (s; t_90, or the time limit where ``censored``)."""
+def summarise_times(times: Sequence[float | None], censored: Sequence[bool]) -> TimeSummary:
+    """Summary of per-run times ``times`` (s; t_90, or the time limit where ``censored``; ``None`` counts as NaN)."""
     ci = mean_ci(times)
     return TimeSummary(runs=ci.n, censored=int(np.sum(np.asarray(censored, dtype=bool))),
                        mean=ci.mean, low=ci.low, high=ci.high)

@@ -137,6 +137,7 @@ def run_sweep(experiment: Experiment, store: Store, executor: Executor, options:
         executor.start(experiment.warm)
         start = time.monotonic()
         size = chunk_size_for(len(pending), executor.workers)
+        assert experiment.run is not None  # Experiment.__post_init__ defaults it to the foraging simulation
         for outcomes in executor.map(experiment.run, _chunks(pending, size)):
             for o in outcomes:
                 if o.result_json is None:

@@ -26,7 +26,7 @@ from .algorithms import algorithm_order, display_name
 from .base import Experiment, GridOptions
 from .stats import summarise_times
 
-__all__ = ["Part", "Table", "TIME_COLUMNS", "NORM_COLUMNS", "CENSORING_NOTE", "BOUND_OF", "normalisation_note",
+__all__ = ["result_of", "Part", "Table", "TIME_COLUMNS", "NORM_COLUMNS", "CENSORING_NOTE", "BOUND_OF", "normalisation_note",
            "select_runs", "label_sort_key", "group_runs", "time_rows", "normalise", "ratio_bound", "combine_bounds", "row_summary", "check_one_config",
            "stop_time"]
 
@@ -42,6 +42,13 @@ NORM_COLUMNS = ("normalised", "norm_ci_low", "norm_ci_high", "bound")
 CENSORING_NOTE = ("censored runs (time limit reached before t_90) enter means at their time limit; a mean marked "
                   "'>=' includes such runs and is a lower bound; 'bound' says what that makes a normalised value: "
                   "'>=' (the row is censored), '<=' (its reference is), '?' (both: neither bound holds)")
+
+
+def result_of(run: StoredRun) -> dict[str, Any]:
+    """The full result record of ``run``, which tables of experiments with ``needs_results`` read."""
+    if run.result is None:
+        raise ValueError(f"run {run.run_key} was read without its result: its experiment must set needs_results")
+    return run.result
 
 
 def normalisation_note(reference: str) -> str:
@@ -192,11 +199,11 @@ def _with_stop_times(runs: list[StoredRun], store: Store, experiment: Experiment
 def label_sort_key(labels: Mapping[str, Any], keys: Sequence[str]) -> tuple:
     """Fixed order: worlds as in ``WORLDS``, algorithms RW → RepAtt (by noise, queue) → ALNS, numbers numerically."""
     world_order = {w: i for i, w in enumerate(WORLDS)}
-    out = []
+    out: list[tuple] = []
     for k in keys:
         v = labels.get(k)
         if k == "world":
-            out.append((world_order.get(v, len(world_order)), str(v)))
+            out.append((world_order.get(str(v), len(world_order)), str(v)))
         elif k == "algorithm":
             out.append(algorithm_order(str(v)))
         elif isinstance(v, (int, float)) and not isinstance(v, bool):
@@ -286,5 +293,6 @@ def normalise(rows: Sequence[dict[str, Any]], reference: Callable[[dict[str, Any
         out.append({**r, "normalised": r[value] / den if ok else math.nan,
                     "norm_ci_low": r[low] / den if ok else math.nan,
                     "norm_ci_high": r[high] / den if ok else math.nan,
-                    "bound": ratio_bound(bool(r.get("censored")), bool(ref.get("censored"))) if ok else None})
+                    "bound": ratio_bound(bool(r.get("censored")), bool(ref.get("censored")))
+                    if ok and ref is not None else None})
     return out

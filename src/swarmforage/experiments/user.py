@@ -66,9 +66,9 @@ def user_experiment(data: dict[str, Any], source: str = "<dict>") -> Experiment:
     unknown = set(data) - {"experiment", "base", "axes"}
     if unknown:
         raise ConfigError(f"{source}", sorted(unknown)[0], "unknown table; allowed: experiment, base, axes")
-    for table in ("experiment", "base", "axes"):
-        if table in data and not isinstance(data[table], dict):
-            raise ConfigError(table, data[table], f"must be a table ([{table}] in TOML)")
+    for section in ("experiment", "base", "axes"):
+        if section in data and not isinstance(data[section], dict):
+            raise ConfigError(section, data[section], f"must be a table ([{section}] in TOML)")
     meta = data.get("experiment") or {}
     for key in meta:
         if key not in _EXPERIMENT_KEYS:

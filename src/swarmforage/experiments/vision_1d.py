@@ -81,7 +81,8 @@ class _Params(NamedTuple):
     seed: int
 
 
-def _params(p_s2s, p_u2s, rate_hz, seconds, seed, gains, base_tumble, rule) -> _Params:
+def _params(p_s2s: float, p_u2s: float, rate_hz: float, seconds: float, seed: int, gains, base_tumble: float,
+            rule) -> _Params:
     for name, v in (("p_s2s", p_s2s), ("p_u2s", p_u2s), ("base_tumble", base_tumble)):
         if isinstance(v, bool) or not isinstance(v, numbers.Real) or not (0.0 <= v <= 1.0):
             raise ConfigError(name, v, "must be a probability in [0, 1]")
@@ -163,7 +164,7 @@ def _run_1d(p):
 def _reference_counts(p: _Params) -> tuple[int, int, int, int]:
     """The model of the module docstring, step by step in plain Python (slow)."""
     direction = +1  # +1 toward the source
-    broadcast = None  # "attract" / "repel"; nothing before the first vision update
+    broadcast: str | None = None  # "attract" / "repel"; nothing before the first vision update
     level = 0
     sensed_prev = {"attract": 0, "repel": 0}
     counts = {"forward": 0, "seen": 0, "tumbles": 0, "switches": 0}
@@ -181,6 +182,7 @@ def _reference_counts(p: _Params) -> tuple[int, int, int, int]:
             broadcast = new
         level += direction
         sensed = {"attract": 0, "repel": 0}
+        assert broadcast is not None  # step 0 is a vision update
         sensed[broadcast] = level
         delta = {k: sensed[k] - sensed_prev[k] for k in sensed}
         sensed_prev = sensed

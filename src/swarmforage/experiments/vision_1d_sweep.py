@@ -14,11 +14,12 @@ Fig. 9): :func:`.vision_1d.plot` of the per-run rows.
 from __future__ import annotations
 
 import json
+from typing import Any
 
 from .base import Experiment, GridPoint, QuickSettings, Resolved, canonical_json
 from .figures import panel_axes
 from .stats import mean_ci
-from .tables import Part, Table, group_runs
+from .tables import Part, Table, group_runs, result_of
 
 __all__ = ["EXPERIMENT", "run_vision_1d", "warm_vision_1d", "grid", "table", "plot", "SECONDS"]
 
@@ -55,15 +56,17 @@ def grid(r: Resolved) -> list[GridPoint]:
 def table(runs) -> Table:
     from ..models.vision import stationary_p_s
 
-    rows, per_run = [], []
+    rows: list[dict[str, Any]] = []
+    per_run: list[dict[str, Any]] = []
     for labels, rs in group_runs(runs, KEYS):
-        ci = mean_ci([r.result["forward_share"] for r in rs])
+        results = [result_of(r) for r in rs]
+        ci = mean_ci([res["forward_share"] for res in results])
         # a share lies in [0, 1]: the t-interval of the mean share is cut to it
         ci = type(ci)(ci.n, ci.mean, max(0.0, ci.low), min(1.0, ci.high)) if ci.n >= 2 else ci
-        seen = mean_ci([r.result["seen_share"] for r in rs])
+        seen = mean_ci([res["seen_share"] for res in results])
         rows.append({**labels, "p_s": stationary_p_s(labels["p_s2s"], labels["p_u2s"]), "runs": ci.n,
                      "forward_share": ci.mean, "ci_low": ci.low, "ci_high": ci.high, "seen_share": seen.mean})
-        per_run.extend({**r.result, "rep": r.rep} for r in rs)
+        per_run.extend({**res, "rep": r.rep} for res, r in zip(results, rs))
     rows.sort(key=lambda r: (-r["rate_hz"], r["p_s"], r["p_s2s"], r["p_u2s"]))
     return Table("vision-1d", "vision-1d: share of forward moves of a listener against P_s (the study's Fig. 9)",
                  (Part("per_point", ("rate_hz", "p_s2s", "p_u2s", "p_s", "runs", "forward_share", "ci_low", "ci_high",

@@ -24,7 +24,7 @@ import csv
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -225,6 +225,7 @@ def fit_sound_model(distance, intensity, ae: float | None = None, bin_width: flo
         raise ConfigError("samples", d.size, f"needs more than {n_par} samples")
     _check_decays(d, y)
 
+    model: Callable[..., Any]
     if ae is None:
         model = sound_model
         bounds = ([0.0, 0.0, -np.inf], [np.inf, np.inf, np.inf])

@@ -21,7 +21,7 @@ import hashlib
 import json
 import os
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Literal
 
 from .alns_planner import Plan, Progress, plan
 from .problem import Problem, check_plan
@@ -56,7 +56,7 @@ class PlanCache:
     planner : the planning function (``plan`` by default; tests may count calls).
     """
 
-    def __init__(self, folder: str | Path | None | bool = None, planner: Callable[..., Plan] = plan):
+    def __init__(self, folder: str | Path | Literal[False] | None = None, planner: Callable[..., Plan] = plan):
         self._folder = folder
         self._planner = planner
         self._memory: dict[str, Plan] = {}

@@ -74,7 +74,7 @@ class _Operator:
 
     @property
     def __name__(self) -> str:
-        return type(self).__name__
+        return str(type(self).__name__)  # the class's own name, not this property
 
 
 def _removed(state: RouteState, targets: np.ndarray) -> RouteState:
@@ -160,7 +160,7 @@ class Insertion(_Operator):
 
     regret: int = 1
 
-    def __call__(self, state: RouteState, rng: np.random.Generator) -> RouteState:
+    def __call__(self, state: RouteState, rng: np.random.Generator | None) -> RouteState:
         # deterministic: rng is part of the operator interface only
         d = state.data
         pool = state.unvisited()

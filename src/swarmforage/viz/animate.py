@@ -37,9 +37,10 @@ import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 
 from ..atomic import atomic_path
 from ..config import ConfigError
@@ -141,7 +142,10 @@ class VideoFrames:
                                            min(box.width, box.height) * size)
         self.robot_scale = float(robot_scale)
         self.scene = Scene(recording, ax, robot_scale=robot_scale, animated=True, frame=int(self.indices[0]))
-        self.canvas = ax.figure.canvas
+        canvas = ax.figure.canvas
+        if not isinstance(canvas, FigureCanvasAgg):  # blitting needs Agg's pixel buffer
+            raise TypeError(f"VideoFrames draws on an Agg canvas, got {type(canvas).__name__}")
+        self.canvas = canvas
         self.canvas.draw()  # everything but the animated artists: the background
         self._background = self.canvas.copy_from_bbox(ax.figure.bbox)
         self.height, self.width = np.asarray(self.canvas.buffer_rgba()).shape[:2]
@@ -190,7 +194,8 @@ class _GifWriter:
     """Pillow GIF: every frame quantised (without dithering) to the fixed :func:`_gif_palette`."""
 
     def __init__(self, path: Path, fps: float):
-        self.path, self.fps, self.frames, self.palette = path, fps, [], _gif_palette()
+        self.path, self.fps, self.palette = path, fps, _gif_palette()
+        self.frames: list[Any] = []  # PIL images, palette mode
 
     def write(self, rgba: np.ndarray) -> None:
         from PIL import Image
@@ -229,6 +234,11 @@ class _Mp4Writer:
                "-vcodec", "libx264", "-pix_fmt", "yuv420p", "-crf", "15", "-preset", "veryfast",
                "-movflags", "+faststart", "-f", "mp4", str(path)]
         self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        stdin, stderr = self._proc.stdin, self._proc.stderr
+        if stdin is None or stderr is None:  # never with PIPE; keeps the pipes' types exact
+            self._proc.kill()
+            raise OSError("ffmpeg's pipes were not opened")
+        self._stdin, self._stderr = stdin, stderr
         self._last: np.ndarray | None = None
 
     def write(self, rgba: np.ndarray) -> None:
@@ -240,7 +250,7 @@ class _Mp4Writer:
 
     def _send(self, rgba) -> None:
         try:
-            self._proc.stdin.write(memoryview(np.ascontiguousarray(rgba)).cast("B"))
+            self._stdin.write(np.ascontiguousarray(rgba).data.cast("B"))
         except OSError:
             self._proc.kill()
             raise OSError(f"ffmpeg stopped: {self._reason()}") from None
@@ -249,7 +259,7 @@ class _Mp4Writer:
         import signal
 
         self._proc.wait()
-        err = (self._proc.stderr.read() or b"").decode(errors="replace").strip().splitlines()
+        err = (self._stderr.read() or b"").decode(errors="replace").strip().splitlines()
         rc = self._proc.returncode
         if rc < 0:
             name = signal.Signals(-rc).name
@@ -259,7 +269,7 @@ class _Mp4Writer:
 
     def close(self) -> None:
         try:
-            self._proc.stdin.close()
+            self._stdin.close()
         except OSError:
             pass
         if self._proc.wait() != 0:

@@ -29,6 +29,7 @@ caption        dark grey     world · controller · gains · comm · vision · s
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -221,7 +222,9 @@ def draw_robots(ax: Axes, pos: np.ndarray, heading: np.ndarray, state: np.ndarra
     discs = EllipseCollection(d, d, np.zeros(n), units="xy", offsets=pos, offset_transform=ax.transData,
                               facecolors=_STATE_RGBA[np.zeros(n, int)], edgecolors="none", zorder=5,
                               animated=animated, label="robots")
-    ticks = LineCollection(_tick_segments(pos, np.asarray(heading, float).reshape(n), r), colors="white",
+    # a (n, 2, 2) array is n segments; matplotlib's hints accept only a Sequence of them
+    ticks = LineCollection(_tick_segments(pos, np.asarray(heading, float).reshape(n), r),  # type: ignore[arg-type]
+                           colors="white",
                            linewidths=max(0.6, min(1.5, 0.8 * scale)), zorder=6, animated=animated, label="headings")
     for a in (rings, discs, ticks):
         ax.add_collection(a, autolim=False)
@@ -241,7 +244,8 @@ def update_robots(artists: RobotArtists, pos: np.ndarray, heading: np.ndarray, s
     artists.discs.set_facecolor(_STATE_RGBA[state])
     artists.rings.set_offsets(pos)
     artists.rings.set_edgecolor(_RING_RGBA[broadcast])
-    artists.ticks.set_segments(_tick_segments(pos, np.asarray(heading, float).reshape(n), artists.radius))
+    artists.ticks.set_segments(_tick_segments(pos, np.asarray(heading, float).reshape(n),  # type: ignore[arg-type]
+                                              artists.radius))  # (n, 2, 2): n segments, as above
 
 
 def status_text(time_s: float, picked: int, total: int) -> tuple[str, str]:
@@ -257,7 +261,8 @@ def draw_status(ax: Axes, time_s: float, picked: int, total: int, note: str = ""
     Returns ``(clock, counter)``.
     """
     clock_s, count_s = status_text(time_s, picked, total)
-    kw = dict(transform=ax.transAxes, va="bottom", fontsize=12, family="monospace", clip_on=False, animated=animated)
+    kw: dict[str, Any] = dict(transform=ax.transAxes, va="bottom", fontsize=12, family="monospace", clip_on=False,
+                              animated=animated)
     clock = ax.text(0.0, 1.075, clock_s, ha="left", **kw)
     counter = ax.text(1.0, 1.075, count_s, ha="right", **kw)
     if note:

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from ..atomic import atomic_path
@@ -68,7 +69,9 @@ def plot_world(world: WorldConfig | SimConfig | str, n_robots: int = 36, ax: Axe
     starts = resolve_starts(wc, int(n_robots))
     if ax is None:
         ax = _world_axes(800)
-    draw_arena(ax, wc.arena_side, wc.nest_radius, axis=True)
+    side = wc.arena_side
+    assert side is not None  # WorldConfig fills it from the named world on construction
+    draw_arena(ax, side, wc.nest_radius, axis=True)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     draw_targets(ax, targets)
@@ -76,7 +79,7 @@ def plot_world(world: WorldConfig | SimConfig | str, n_robots: int = 36, ax: Axe
     if title:
         ax.set_title(f"{wc.name}: {len(targets)} targets, {len(starts)} robots, {wc.arena_side:g} m arena")
     if zoom:
-        _nest_inset(ax, starts, robot_radius, wc.arena_side, wc.nest_radius)
+        _nest_inset(ax, starts, robot_radius, side, wc.nest_radius)
         _world_legend(ax, wc.nest_radius)
     return ax
 
@@ -129,7 +132,9 @@ def save_world(world: WorldConfig | SimConfig | str, path: str | os.PathLike, n_
     ax = plot_world(world, n_robots=n_robots, ax=_world_axes(size))
     try:
         with atomic_path(out) as tmp:  # a failed write leaves any earlier picture untouched
-            ax.figure.savefig(tmp, format=out.suffix[1:].lower())
+            fig = ax.figure
+            assert isinstance(fig, Figure)  # _world_axes makes a figure of its own, not a subfigure
+            fig.savefig(tmp, format=out.suffix[1:].lower())
     except OSError as exc:
         raise ConfigError("out", str(path), f"could not be written ({exc.strerror or exc}); "
                           "the file there, if any, is unchanged") from None
