@@ -61,20 +61,24 @@ class _Lines:
 
 
 def _is_terminal(stream: IO[str]) -> bool:
+    """A terminal that tqdm can redraw in: a tty with a known width (a pseudo-terminal of width 0 is not)."""
     isatty = getattr(stream, "isatty", None)
     try:
-        return bool(isatty()) if isatty is not None else False
-    except ValueError:  # a closed stream
+        if isatty is None or not isatty():
+            return False
+        return os.get_terminal_size(stream.fileno()).columns > 0
+    except (ValueError, OSError):  # a closed stream, or no size to be had
         return False
 
 
 def _in_notebook(tqdm_class: type) -> bool:
-    """Whether ``tqdm.auto`` chose the Jupyter widget (it ignores ``file``)."""
-    try:
-        from tqdm.notebook import tqdm as notebook_tqdm
-    except ImportError:  # pragma: no cover - tqdm without its notebook module
-        return False
-    return issubclass(tqdm_class, notebook_tqdm)
+    """Whether ``tqdm.auto`` chose the Jupyter widget (it ignores ``file``).
+
+    ``tqdm.auto`` imports ``tqdm.notebook`` only when it picks it; importing it here would
+    pull in IPython (a quarter of a second) for nothing.
+    """
+    notebook = sys.modules.get("tqdm.notebook")
+    return notebook is not None and issubclass(tqdm_class, notebook.tqdm)
 
 
 def bar(total: int, desc: str, unit: str = "runs", initial: int = 0, disable: bool = False,
@@ -95,9 +99,11 @@ def bar(total: int, desc: str, unit: str = "runs", initial: int = 0, disable: bo
     from tqdm.auto import tqdm
 
     out = stream if stream is not None else sys.stderr
-    live = _is_terminal(out) or _in_notebook(tqdm)
+    notebook = _in_notebook(tqdm)
+    live = notebook or _is_terminal(out)
+    fmt = _FORMAT.replace("{bar:16}", "{bar}") if notebook else _FORMAT  # the widget draws its own bar at "{bar}"
     options: dict[str, Any] = dict(
-        total=total, desc=desc, unit=" " + unit, initial=initial, disable=disable, bar_format=_FORMAT,
+        total=total, desc=desc, unit=" " + unit, initial=initial, disable=disable, bar_format=fmt,
         file=out if live else _Lines(out), dynamic_ncols=live, smoothing=0.1,
         miniters=0,  # static: every update is weighed against mininterval alone, so a slow count still shows
         mininterval=0.1 if live else LOG_INTERVAL)

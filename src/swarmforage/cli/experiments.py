@@ -73,10 +73,7 @@ def _executor_factory(args: argparse.Namespace):
     return lambda: make_executor(args.executor, args.workers, args.scheduler, args.worker_timeout)
 
 
-# --------------------------------------------------------------------------- progress
-ProgressPrinter = SweepBar  # the sweeps' progress (experiment, reproduce, demo)
-
-
+# --------------------------------------------------------------------------- before a sweep
 def prepare_sweep(experiment, store, options, stream=None) -> None:
     """What the coordinator does before a sweep of simulations, so that its workers only simulate.
 
@@ -153,7 +150,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     factory = _executor_factory(args)
     with open_store(args.store) as store:
         prepare_sweep(experiment, store, options)
-        printer = ProgressPrinter()
+        printer = SweepBar()
         try:
             report = run_sweep(experiment, store, factory(), options, progress=printer)
         finally:
@@ -227,7 +224,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         for n in chosen:
             if n not in names():
                 raise ConfigError("--experiments", n, "must be among " + ", ".join(names()))
-    printer = ProgressPrinter()
+    printer = SweepBar()
     try:
         path = reproduce(args.out, _executor_factory(args), quick=args.quick, store=args.store, experiments=chosen,
                          progress=printer, reps=args.reps, max_time=args.max_time,
@@ -258,7 +255,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     factory = _executor_factory(args)
     with open_store(store_path) as store:
         prepare_sweep(experiment, store, options)
-        printer = ProgressPrinter()
+        printer = SweepBar()
         try:
             report = run_sweep(experiment, store, factory(), options, progress=printer)
         finally:

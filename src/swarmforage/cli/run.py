@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 
 from ..config import ConfigError, SimConfig, parse_comm, parse_gains
 from ..worlds import WORLDS
@@ -233,11 +234,13 @@ class RunProgress:
     """
 
     def __init__(self, config: SimConfig, stream=None):
+        import tqdm.auto  # noqa: F401  imported now (asyncio with it, ~0.1 s), not inside the measured run
+
         from ..progress import compiling_note
 
         self._stream = stream
         self._bar = None
-        self._since: tuple[float, float, int] = (0.0, 0.0, 0)  # (sim s, wall s, robot-steps) at the first report
+        self._since: tuple[float, float, int] = (0.0, 0.0, 0)  # (sim s, perf_counter s, robot-steps) at the first report
         if kernel_needs_compiling(config):
             compiling_note(stream)
 
@@ -246,11 +249,11 @@ class RunProgress:
 
         if self._bar is None:
             self._bar = bar(p.stop_count, "picked", unit="targets", initial=p.picked, stream=self._stream)
-            self._since = (p.sim_time, p.wall_time, p.robot_steps)
             advance(self._bar, p.picked, f"t = {p.sim_time:.1f} s")
+            self._since = (p.sim_time, time.perf_counter(), p.robot_steps)  # the bar's clock starts about now too
             return
         sim0, wall0, steps0 = self._since
-        wall = max(p.wall_time - wall0, 1e-9)
+        wall = max(time.perf_counter() - wall0, 1e-9)
         advance(self._bar, p.picked, f"t = {p.sim_time:.1f} s, {(p.sim_time - sim0) / wall:.3g}x real time, "
                                      f"{(p.robot_steps - steps0) / wall / 1e6:.2f} M robot-steps/s")
 
