@@ -203,12 +203,22 @@ def _cmd_export(args: argparse.Namespace) -> int:
 
 
 def _cmd_ledger_convert(args: argparse.Namespace) -> int:
+    from ..progress import advance, bar
     from ..store import convert_ledger
 
-    def progress(done: int, total: int) -> None:
-        print(f"ledger convert: {done}/{total} runs", file=sys.stderr)
+    shown = None
 
-    n = convert_ledger(args.old, args.new, progress=progress)
+    def progress(done: int, total: int) -> None:
+        nonlocal shown
+        if shown is None:
+            shown = bar(total, "ledger convert", unit="runs")
+        advance(shown, done)
+
+    try:
+        n = convert_ledger(args.old, args.new, progress=progress)
+    finally:
+        if shown is not None:
+            shown.close()
     old, new = Path(args.old).stat().st_size, Path(args.new).stat().st_size
     print(f"converted {n} runs: {args.old} ({old / 1e6:.1f} MB) -> {args.new} ({new / 1e6:.1f} MB), every row "
           "checked identical", file=sys.stderr)
