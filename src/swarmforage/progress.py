@@ -39,18 +39,22 @@ class _Lines:
     """A text stream for tqdm that turns its carriage-return redraws into whole lines.
 
     tqdm redraws with ``"\\r" + line + padding``; into a log that would be one endless line.
-    Each redraw becomes ``line + "\\n"`` instead (trailing padding dropped), and tqdm's
-    closing newline is dropped because the last line already ended.
+    Each redraw becomes ``line + "\\n"`` instead (trailing padding dropped), a redraw that
+    repeats the line before it is left out, and tqdm's closing newline is dropped because the
+    last line already ended.
     """
 
     def __init__(self, stream: IO[str]):
         self._stream = stream
         self._ended = True
+        self._last = ""
 
     def write(self, text: str) -> int:
         line = text.replace("\r", "").rstrip()
         if line:
-            self._stream.write(line + "\n")
+            if line != self._last:
+                self._stream.write(line + "\n")
+                self._last = line
             self._ended = True
         elif "\n" in text and not self._ended:
             self._stream.write("\n")
@@ -174,14 +178,18 @@ class SweepBar:
         if self._bar is None:
             self._for = (p.experiment, p.total)
             self._bar = bar(p.total, p.experiment, unit="runs", initial=p.reused, stream=self.stream,
-                            smoothing=0)  # the average over the sweep: runs finish in bursts of a chunk
+                            smoothing=0,  # the average over the sweep: runs finish in bursts of a chunk
+                            postfix=self._note(p))
         if p.elapsed > 0:  # tqdm's clock is time.time; a bar never drawn since its start would not draw its end
             self._bar.start_t = time.time() - p.elapsed
             self._bar.last_print_t = max(self._bar.last_print_t, self._bar.start_t)
-        note = f"{p.reused} already stored" + (f", {p.failed} failed" if p.failed else "")
-        advance(self._bar, p.done + p.failed, note)
+        advance(self._bar, p.done + p.failed, self._note(p))
         if p.done + p.failed >= p.total:
             self.close()
+
+    @staticmethod
+    def _note(p: Any) -> str:
+        return f"{p.reused} already stored" + (f", {p.failed} failed" if p.failed else "")
 
     def close(self) -> None:
         if self._bar is not None:

@@ -6,6 +6,7 @@ Progress goes to stderr (runs done/total, runs per second, ETA); tables to stdou
 from __future__ import annotations
 
 import argparse
+import functools
 import sys
 from pathlib import Path
 
@@ -74,17 +75,23 @@ def _executor_factory(args: argparse.Namespace):
 
 
 # --------------------------------------------------------------------------- before a sweep
-def prepare_sweep(experiment, store, options, stream=None) -> None:
+def prepare_sweep(experiment, store, options, local: bool = True, stream=None) -> None:
     """What the coordinator does before a sweep of simulations, so that its workers only simulate.
+
+    ``local``: the workers are processes of this machine (``--executor local``), sharing its
+    plan cache and numba cache.
 
     1. Plans, here and with a progress bar, the ALNS routes that the pending ``alns`` runs
        need and the plan cache lacks. Workers would each plan them unseen (and those that
        need the same plan would wait for it); planned here, they read the cache. A plan is
        made once and kept on disk (``$SWARMFORAGE_CACHE``), so this costs time only on a
-       sweep's first start. Dask workers on other machines do not share that folder: they
-       plan again for themselves.
+       sweep's first start. With Dask (not ``local``) the workers may be other machines that
+       do not share that folder, and the scheduler is only reached once the sweep starts (a
+       wrong address must fail at once, not after the plans): the workers plan, and this
+       says so in one line.
     2. Says :data:`~swarmforage.progress.COMPILING` when some pending run's kernel has not
-       been compiled on this machine yet (the workers compile it while they start).
+       been compiled on this machine yet (``local`` only: the workers compile it while they
+       start).
     """
     import json
 
@@ -113,6 +120,10 @@ def prepare_sweep(experiment, store, options, stream=None) -> None:
             key = plan_key(*task)
             if key not in plans and not cache.has(*task):
                 plans[key] = task
+    if plans and not local:
+        print(f"{experiment.name}: {len(plans)} ALNS route plans are not cached; the workers make them before "
+              "their alns runs (no progress shown meanwhile)", file=stream or sys.stderr, flush=True)
+        return
     for i, (problem, iterations, seed) in enumerate(plans.values(), 1):
         printer = PlanProgress(f"{experiment.name}: plan routes {i}/{len(plans)}", stream)
         try:
@@ -120,7 +131,7 @@ def prepare_sweep(experiment, store, options, stream=None) -> None:
         finally:
             printer.finish()
     engines = {(c.controller.kind, c.comm.noise_form): c for c in configs.values()}
-    if any(kernel_needs_compiling(c) for c in engines.values()):
+    if local and any(kernel_needs_compiling(c) for c in engines.values()):
         compiling_note(stream)
 
 
@@ -149,7 +160,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     experiment.resolve(options)  # reject bad options before opening anything
     factory = _executor_factory(args)
     with open_store(args.store) as store:
-        prepare_sweep(experiment, store, options)
+        prepare_sweep(experiment, store, options, local=args.executor == "local")
         printer = SweepBar()
         try:
             report = run_sweep(experiment, store, factory(), options, progress=printer)
@@ -238,7 +249,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     try:
         path = reproduce(args.out, _executor_factory(args), quick=args.quick, store=args.store, experiments=chosen,
                          progress=printer, reps=args.reps, max_time=args.max_time,
-                         profiles=_split(args.profiles) or (), prepare=prepare_sweep)
+                         profiles=_split(args.profiles) or (),
+                         prepare=functools.partial(prepare_sweep, local=args.executor == "local"))
     finally:
         printer.close()
     print(f"wrote {path}", file=sys.stderr)
@@ -264,7 +276,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
           f"{DEMO_REPS} repetitions; ledger {store_path}", file=sys.stderr)
     factory = _executor_factory(args)
     with open_store(store_path) as store:
-        prepare_sweep(experiment, store, options)
+        prepare_sweep(experiment, store, options, local=args.executor == "local")
         printer = SweepBar()
         try:
             report = run_sweep(experiment, store, factory(), options, progress=printer)
