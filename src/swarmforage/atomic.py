@@ -58,7 +58,7 @@ def _commit(tmp: str, path: Path) -> None:
         raise OutputError(path, _reason(exc)) from None
 
 
-def atomic_write(path: str | os.PathLike, write: Callable[[IO], None], binary: bool = True) -> Path:
+def atomic_write(path: str | os.PathLike, write: Callable[[IO], object], binary: bool = True) -> Path:
     """Call ``write(fh)`` on a temporary file beside ``path``, then ``os.replace`` it onto ``path``.
 
     The temporary file is removed if anything fails; a failure of the file system raises
@@ -66,7 +66,7 @@ def atomic_write(path: str | os.PathLike, write: Callable[[IO], None], binary: b
     (0644), unlike ``mkstemp``'s 0600, so caches and recordings can be shared.
     """
     with atomic_path(path) as tmp:
-        with open(tmp, "wb" if binary else "w", **({} if binary else {"newline": ""})) as fh:
+        with (open(tmp, "wb") if binary else open(tmp, "w", newline="")) as fh:
             write(fh)
     return Path(path)
 

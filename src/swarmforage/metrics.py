@@ -83,6 +83,8 @@ def load_metric(spec: str) -> str:
         module = sys.modules.get(module_name)
         if module is None:
             file_spec = importlib.util.spec_from_file_location(module_name, path)
+            if file_spec is None or file_spec.loader is None:
+                raise ConfigError("metric", spec, f"{path} cannot be imported as a Python module")
             module = importlib.util.module_from_spec(file_spec)
             sys.modules[module_name] = module
             try:

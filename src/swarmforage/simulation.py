@@ -63,7 +63,7 @@ class NumbaRun:
         self.cp = controller.params(config, prepared)
         self.cs = controller.state(config, self.cp, self.pr.world.n, self.pr.world.T)
         self.engine = compile_engine(controller, noise_form(config.comm.noise_form))
-        self.entry = None  # the compiled run_until overload for these records, after the first advance
+        self.entry: Callable[..., int] | None = None  # the compiled run_until overload for these records, after the first advance
 
     @property
     def step_count(self) -> int:
@@ -189,7 +189,9 @@ class Simulation:
         if collect is not None:  # per-step data (swarmforage.collect): sampled at step 0 and every k steps
             from .collect import Collector, as_collect
 
-            self._collector = Collector(as_collect(collect), self)
+            spec = as_collect(collect)
+            assert spec is not None
+            self._collector = Collector(spec, self)
             self._collector.sample(self)
 
     # -- running ----------------------------------------------------------------
@@ -465,6 +467,7 @@ def _recording(sim: Simulation, frames: list[tuple]):
     from .recording import Recording
 
     w = sim.config.world
+    assert w.arena_side is not None  # WorldConfig fills it from the named world on construction
     return Recording(
         times=np.array([f[0] for f in frames]) * sim.config.run.dt,
         pos=np.stack([f[1] for f in frames]), heading=np.stack([f[2] for f in frames]),

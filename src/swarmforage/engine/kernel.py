@@ -39,7 +39,7 @@ compilation short (docs/performance.md).
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Callable, NamedTuple
 
 from .avoidance import avoidance_turn
 from ..core import rng
@@ -116,11 +116,11 @@ class Engine(NamedTuple):
     ``act_sense`` is ``act`` and the next step's ``sense`` in one call (the environments' step).
     """
 
-    step: object
-    run_until: object
-    sense: object
-    act: object
-    act_sense: object
+    step: Callable[..., None]  # numba dispatchers
+    run_until: Callable[..., int]
+    sense: Callable[..., None]
+    act: Callable[..., None]
+    act_sense: Callable[..., bool]
 
 
 _ENGINES: dict[tuple, Engine] = {}

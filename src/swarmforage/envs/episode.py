@@ -99,6 +99,7 @@ def observation_bounds(config: SimConfig) -> tuple[np.ndarray, np.ndarray]:
     from ..worlds import resolve_targets
 
     n_targets = len(resolve_targets(config.world))
+    assert config.world.arena_side is not None  # set by WorldConfig's validation
     diag = config.world.arena_side * math.sqrt(2.0)
     pi = np.float32(math.pi)
     low = np.array([-np.inf, -np.inf, 0, 0, 0, 0, -pi, 0, 0, 0, -pi, 0], dtype=np.float32)

@@ -62,6 +62,8 @@ class SwarmForagingParallelEnv(ParallelEnv):
     @property
     def step_count(self) -> int:
         """Simulation steps done in this episode (the ``k`` of the step the next actions are for)."""
+        if self.episode is None:
+            raise RuntimeError("call reset() first")
         return self.episode.sim.step_count
 
     def reset(self, seed=None, options=None):

@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ..recording import Recording
 from ..simulation import Simulation
+
+if TYPE_CHECKING:
+    from ..viz.scene import Scene
 
 __all__ = ["FrameRenderer"]
 
@@ -14,6 +19,7 @@ def _one_frame(sim: Simulation) -> Recording:
     """A one-snapshot :class:`~swarmforage.recording.Recording` of the swarm now."""
     step, pos, heading, mode, carried, bcast, picked = sim.snapshot()
     w = sim.config.world
+    assert w.arena_side is not None  # set by WorldConfig's validation
     return Recording(times=np.array([step * sim.config.run.dt]), pos=pos[None], heading=heading[None],
                      state=mode[None], carried=carried[None], broadcast=bcast[None], picked=picked[None],
                      targets=np.array(sim.targets), arena_side=w.arena_side, nest_radius=w.nest_radius,
@@ -25,8 +31,8 @@ class FrameRenderer:
 
     def __init__(self, size: int = 480):
         self.size = int(size)
-        self._scene = None
-        self._sim = None
+        self._scene: Scene | None = None
+        self._sim: Simulation | None = None
 
     def rgb(self, sim: Simulation) -> np.ndarray:
         """The frame of ``sim`` now, ``(size, size, 3)`` uint8."""
@@ -43,7 +49,11 @@ class FrameRenderer:
         else:
             self._scene.recording = rec
             self._scene.update(0)
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+        assert self._scene is not None
         canvas = self._scene.ax.figure.canvas
+        assert isinstance(canvas, FigureCanvasAgg)  # make_axes draws on Agg
         canvas.draw()
         return np.asarray(canvas.buffer_rgba())[:, :, :3].copy()
 

@@ -64,6 +64,8 @@ class SwarmForagingEnv(gym.Env):
         self._delivered = 0  # targets the swarm delivered in this episode
 
     def _info(self) -> dict:
+        if self.episode is None:
+            raise RuntimeError("call reset() first")
         sim = self.episode.sim
         return {"step": sim.step_count, "picked": sim.picked_count, "delivered": self._delivered,
                 "deciding": bool(sim.deciding[self.learner])}

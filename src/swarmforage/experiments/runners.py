@@ -63,7 +63,7 @@ class SimulationWithExtras:
         collect, metrics = self._loaded
         config = SimConfig.from_dict(json.loads(config_json))
         result = simulate(config, int(seed), collect=collect)
-        extras = {}
+        extras: dict[str, object] = {}
         if collect is not None:
             from ..collect import columns_from_frame, encode_collected
 

@@ -21,7 +21,7 @@ import hashlib
 import json
 import os
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Literal
 
 from .alns_planner import Plan, Progress, plan
 from .problem import Problem, check_plan
@@ -56,7 +56,7 @@ class PlanCache:
     planner : the planning function (``plan`` by default; tests may count calls).
     """
 
-    def __init__(self, folder: str | Path | None | bool = None, planner: Callable[..., Plan] = plan):
+    def __init__(self, folder: str | Path | Literal[False] | None = None, planner: Callable[..., Plan] = plan):
         self._folder = folder
         self._planner = planner
         self._memory: dict[str, Plan] = {}
@@ -65,6 +65,14 @@ class PlanCache:
         if self._folder is False:
             return None
         return cache_dir() if self._folder is None else Path(self._folder)
+
+    def has(self, problem: Problem, iterations: int, seed: int) -> bool:
+        """Whether :meth:`get` would return without planning (the plan is in memory or a valid file)."""
+        key = plan_key(problem, iterations, seed)
+        if key in self._memory:
+            return True
+        folder = self.folder()
+        return folder is not None and self._load(folder / f"{key}.json", key, problem) is not None
 
     def get(self, problem: Problem, iterations: int, seed: int, progress: Progress | None = None) -> Plan:
         """The plan for ``(problem, iterations, seed)``, planned only on a miss."""

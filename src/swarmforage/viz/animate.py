@@ -34,16 +34,17 @@ from __future__ import annotations
 
 import math
 import os
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 
 from ..atomic import atomic_path
 from ..config import ConfigError
+from ..progress import bar as progress_bar
 from ..recording import Recording, check_writable, load
 from .scene import Scene, make_axes
 
@@ -113,40 +114,6 @@ def _check_args(out, fps, speed, size) -> tuple[Path, str]:
     return path, fmt
 
 
-# --------------------------------------------------------------------------- progress
-class _Progress:
-    """``[####....] 120/400 frames  31.5 frames/s  ETA 9 s`` on stderr.
-
-    On a terminal one line is rewritten at most 10 times a second; into a file or pipe a
-    new line is written at most every 5 s, and always at the end.
-    """
-
-    def __init__(self, total: int, stream: IO[str] | None, label: str):
-        self.total, self.stream, self.label = total, stream, label
-        self.start = time.perf_counter()
-        tty = stream is not None and getattr(stream, "isatty", lambda: False)()
-        self.every, self.lead, self.tail = (0.1, "\r", "") if tty else (5.0, "", "\n")
-        self.last = -math.inf if tty else self.start  # a log gets its first line after 5 s
-
-    def __call__(self, done: int) -> None:
-        if self.stream is None:
-            return
-        now = time.perf_counter()
-        if done < self.total and now - self.last < self.every:
-            return
-        self.last = now
-        elapsed = now - self.start
-        rate = done / elapsed if elapsed > 0 else 0.0
-        eta = (self.total - done) / rate if rate > 0 else float("nan")
-        width = 24
-        fill = int(width * done / max(1, self.total))
-        bar = "#" * fill + "." * (width - fill)
-        eta_s = f"ETA {eta:4.0f} s" if math.isfinite(eta) else "ETA    ? s"
-        end = "\n" if done >= self.total else self.tail
-        self.stream.write(f"{self.lead}{self.label} [{bar}] {done}/{self.total} frames  {rate:5.1f} frames/s  {eta_s}{end}")
-        self.stream.flush()
-
-
 # --------------------------------------------------------------------------- rendering
 class VideoFrames:
     """The video frames of ``recording``, rendered by blitting on one Agg canvas.
@@ -175,7 +142,10 @@ class VideoFrames:
                                            min(box.width, box.height) * size)
         self.robot_scale = float(robot_scale)
         self.scene = Scene(recording, ax, robot_scale=robot_scale, animated=True, frame=int(self.indices[0]))
-        self.canvas = ax.figure.canvas
+        canvas = ax.figure.canvas
+        if not isinstance(canvas, FigureCanvasAgg):  # blitting needs Agg's pixel buffer
+            raise TypeError(f"VideoFrames draws on an Agg canvas, got {type(canvas).__name__}")
+        self.canvas = canvas
         self.canvas.draw()  # everything but the animated artists: the background
         self._background = self.canvas.copy_from_bbox(ax.figure.bbox)
         self.height, self.width = np.asarray(self.canvas.buffer_rgba()).shape[:2]
@@ -224,7 +194,8 @@ class _GifWriter:
     """Pillow GIF: every frame quantised (without dithering) to the fixed :func:`_gif_palette`."""
 
     def __init__(self, path: Path, fps: float):
-        self.path, self.fps, self.frames, self.palette = path, fps, [], _gif_palette()
+        self.path, self.fps, self.palette = path, fps, _gif_palette()
+        self.frames: list[Any] = []  # PIL images, palette mode
 
     def write(self, rgba: np.ndarray) -> None:
         from PIL import Image
@@ -263,6 +234,11 @@ class _Mp4Writer:
                "-vcodec", "libx264", "-pix_fmt", "yuv420p", "-crf", "15", "-preset", "veryfast",
                "-movflags", "+faststart", "-f", "mp4", str(path)]
         self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        stdin, stderr = self._proc.stdin, self._proc.stderr
+        if stdin is None or stderr is None:  # never with PIPE; keeps the pipes' types exact
+            self._proc.kill()
+            raise OSError("ffmpeg's pipes were not opened")
+        self._stdin, self._stderr = stdin, stderr
         self._last: np.ndarray | None = None
 
     def write(self, rgba: np.ndarray) -> None:
@@ -274,7 +250,7 @@ class _Mp4Writer:
 
     def _send(self, rgba) -> None:
         try:
-            self._proc.stdin.write(memoryview(np.ascontiguousarray(rgba)).cast("B"))
+            self._stdin.write(np.ascontiguousarray(rgba).data.cast("B"))
         except OSError:
             self._proc.kill()
             raise OSError(f"ffmpeg stopped: {self._reason()}") from None
@@ -283,7 +259,7 @@ class _Mp4Writer:
         import signal
 
         self._proc.wait()
-        err = (self._proc.stderr.read() or b"").decode(errors="replace").strip().splitlines()
+        err = (self._stderr.read() or b"").decode(errors="replace").strip().splitlines()
         rc = self._proc.returncode
         if rc < 0:
             name = signal.Signals(-rc).name
@@ -293,7 +269,7 @@ class _Mp4Writer:
 
     def close(self) -> None:
         try:
-            self._proc.stdin.close()
+            self._stdin.close()
         except OSError:
             pass
         if self._proc.wait() != 0:
@@ -351,7 +327,7 @@ def animate(recording_or_path: Recording | str | os.PathLike, out: str | os.Path
                           f"{len(indices) * width * height / 1e9:.1f} GB of memory (limit {_GIF_MAX_BYTES / 1e9:g} GB): "
                           "write .mp4, or raise --speed or lower --size")
     # write beside the target and rename at the end: a failed or interrupted render leaves `out` as it was
-    bar = _Progress(len(indices), (progress_stream or sys.stderr) if progress else None, f"animate {path.name}")
+    bar = progress_bar(len(indices), f"animate {path.name}", unit="frames", disable=not progress, stream=progress_stream)
     writer = None
     try:
         with atomic_path(path) as partial:
@@ -361,10 +337,12 @@ def animate(recording_or_path: Recording | str | os.PathLike, out: str | os.Path
                     writer.repeat()
                 else:
                     writer.write(rgba)
-                bar(k + 1)
+                bar.update(1)
             writer.close()
             writer = None
+        bar.close()
     except BaseException as exc:
+        bar.close()
         if writer is not None:
             writer.abort()
         if isinstance(exc, OSError):
