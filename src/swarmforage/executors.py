@@ -464,4 +464,8 @@ def make_executor(name: str = "local", workers: int | None = None, scheduler: st
         if worker_timeout is not None:
             raise ConfigError("--worker-timeout", worker_timeout, "only applies to --executor dask")
         return LocalExecutor(workers)
+    import importlib.util
+
+    if importlib.util.find_spec("distributed") is None:
+        raise ConfigError("--executor", name, "needs Dask, which is not installed: pip install 'swarmforage[dask]'")
     return DaskExecutor(scheduler, workers, worker_timeout=WORKER_TIMEOUT_S if worker_timeout is None else worker_timeout)

@@ -227,7 +227,11 @@ class _Mp4Writer:
     def __init__(self, path: Path, fps: float, width: int, height: int):
         import subprocess
 
-        import imageio_ffmpeg
+        try:
+            import imageio_ffmpeg
+        except ImportError:
+            raise ConfigError("out", str(path), "an MP4 needs ffmpeg from the [video] extra: "
+                                                "pip install 'swarmforage[video]' (or write a .gif)") from None
 
         cmd = [imageio_ffmpeg.get_ffmpeg_exe(), "-y", "-v", "error", "-f", "rawvideo", "-vcodec", "rawvideo",
                "-s", f"{width}x{height}", "-pix_fmt", "rgba", "-r", f"{fps:g}", "-i", "-", "-an",
