@@ -15,9 +15,9 @@ from scipy import stats
 
 from swarmforage import SimConfig, simulate
 from swarmforage.engine import rng
-from swarmforage.engine.perception import update_vision
+from swarmforage.engine.perception import make_update_vision
 from swarmforage.models.comm import filter_sample, sound_sums
-from swarmforage.models.vision import stationary_p_s
+from swarmforage.models.vision import DETECTORS, stationary_p_s
 
 from .engine_helpers import Flat, prepared, step
 
@@ -48,10 +48,11 @@ def test_vision_chain_long_run_rate(p_s2s, p_u2s):
     _, st, pr = prepared(cfg, 77)
     burn, N = 200, 20_000
     seen = 0
+    update_vision = make_update_vision(DETECTORS["markov"])
     for k in range(burn + N):
         update_vision(np.uint64(rng.step_key(pr.seed, k)), st.xy, st.heading, st.mode, pr.targets, st.picked, pr.grid_nx,
                       pr.cell, pr.half, pr.cell_start, pr.cell_items, pr.range2, pr.skin, pr.fov_full, pr.fov_half,
-                      pr.fov_bug, pr.p_s2s, pr.p_u2s, st.seen, st.seen_list, st.seen_cnt, st.scratch,
+                      pr.fov_bug, pr.detector, pr.draws, st.seen, st.seen_list, st.seen_cnt, st.scratch,
                       st.cand, st.cand_cnt, st.cand_at)
         if k >= burn:
             seen += st.seen_cnt[0]

@@ -1,10 +1,16 @@
-"""Noise forms are plug-ins: one registered from outside the engine runs, and equals the built-in it mimics."""
+"""Noise forms are plug-ins: one registered from outside the engine runs, and equals the built-in it mimics;
+a non-Gaussian one is drawn per sample (checked against a plain reference step by step)."""
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
 import pytest
 
-from swarmforage import ConfigError, SimConfig, simulate
+from swarmforage import ConfigError, SimConfig, Simulation, simulate
+from swarmforage.core import rng
+from swarmforage.core.jit import kernel_jit
 from swarmforage.models.noise import NOISE_FORMS, NoiseForm, paper_variance, register_noise_form
 
 
@@ -28,3 +34,89 @@ def test_a_registered_noise_form_is_used_at_its_one_place():
 def test_unknown_noise_form_is_a_config_error():
     with pytest.raises(ConfigError, match="comm.noise_form"):
         SimConfig().replace(comm={"noise_form": "pink"})
+
+
+# --------------------------------------------------------------------------- non-Gaussian forms
+@kernel_jit(inline="always")
+def laplace_reading(k_step, xy, bcast, S, V, comm, R):
+    """Each step's sum read with Laplace noise of the paper form's variance ``(c·x)²·V`` (``comm.noise = ((c·x)²,)``).
+
+    A unit-variance Laplace draw by inverting its CDF: ``z = −sgn(u)·ln(1 − 2|u|)/√2``, ``u ~ U[−½, ½)``.
+    """
+    coef = comm.noise[0]
+    for i in range(S.shape[1]):
+        kr = rng.robot_key(k_step, i)
+        for k in range(2):
+            R[k, i] = S[k, i] + math.sqrt(coef * V[k, i]) * _unit_laplace(rng.uniform(kr, rng.NOISE_SAMPLE, k))
+
+
+@kernel_jit(inline="always")
+def _unit_laplace(u01):
+    u = u01 - 0.5
+    return -math.copysign(math.log(max(1.0 - 2.0 * abs(u), 1e-300)), u) / math.sqrt(2.0)
+
+
+LAPLACE = NoiseForm("laplace", lambda c: ((c.noise_rel_std * c.noise) ** 2,), reading=laplace_reading)
+
+
+def _laplace_config(**comm):
+    register_noise_form(LAPLACE)
+    return SimConfig.from_dict({"swarm": {"n_robots": 8}, "run": {"max_time": 120.0},
+                                "comm": {"noise_form": "laplace", "queue": 5, **comm}})
+
+
+def test_a_non_gaussian_form_runs_is_deterministic_and_differs_from_the_gaussian():
+    assert not LAPLACE.gaussian and NOISE_FORMS["paper"].gaussian
+    cfg = _laplace_config()
+    a, b = simulate(cfg, 4), simulate(cfg, 4)
+    assert a.to_json() == b.to_json()
+    paper = simulate(cfg.replace(comm={"noise_form": "paper"}), 4)
+    assert a.robot_distance.tobytes() != paper.robot_distance.tobytes()
+
+
+def test_a_non_gaussian_form_is_drawn_per_sample_against_a_slow_reference():
+    """Step by step, the filtered intensities equal a plain reference that draws one reading per step.
+
+    The reference sums ``A_ij = A0·exp(−α·d_ij) + Ae`` term by term over the positions before
+    the step and the broadcasts of the step, adds the form's Laplace draw with the engine's keys,
+    and averages ``queue`` readings per block, clipped at 0 (SPEC §4). A block draw on top (the
+    Gaussian path) would add noise of std ``c·x·sqrt(ΣV)/y`` and miss the tolerance by orders
+    of magnitude; ``rtol = 1e-9`` covers the engine's fast exponential (relative error < 1e-13).
+    """
+    cfg = _laplace_config()
+    sim = Simulation(cfg, 11)
+    c = cfg.comm
+    coef = (c.noise_rel_std * c.noise) ** 2
+    n, y = cfg.swarm.n_robots, c.queue
+    blk = np.zeros((2, n))
+    curr = np.zeros((2, n))
+    checked_blocks = 0
+    for k in range(400):
+        xy = sim.positions.copy()
+        sim.advance(1)
+        if sim.done:
+            break
+        bcast = sim.broadcasts
+        ks = np.uint64(rng.step_key(np.uint64(11), k))
+        d = np.hypot(xy[:, None, 0] - xy[None, :, 0], xy[:, None, 1] - xy[None, :, 1])
+        A = c.A0 * np.exp(-c.alpha * d) + c.Ae
+        for i in range(n):
+            kr = np.uint64(rng.robot_key(ks, i))
+            for sig in range(2):
+                src = [j for j in range(n) if j != i and bcast[j] == sig + 1]
+                S = sum(A[i, j] for j in src)
+                V = sum(A[i, j] ** 2 for j in src)
+                blk[sig, i] += S + math.sqrt(coef * V) * _unit_laplace(rng.uniform(kr, rng.NOISE_SAMPLE, sig))
+        if (k + 1) % y == 0:
+            curr = np.maximum(blk / y, 0.0)
+            blk[:] = 0.0
+            checked_blocks += 1
+        np.testing.assert_allclose(sim.intensities, curr.T, rtol=1e-9, atol=1e-9)
+    assert checked_blocks >= 40 and np.all(curr[0] > 0.0)  # blocks were closed and repulsion heard
+
+
+def test_a_noise_form_gives_variance_or_reading_not_both():
+    with pytest.raises(ConfigError, match="variance/reading"):
+        NoiseForm("both", lambda c: (), variance=paper_variance, reading=laplace_reading)
+    with pytest.raises(ConfigError, match="variance/reading"):
+        NoiseForm("neither", lambda c: ())

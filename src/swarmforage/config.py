@@ -39,7 +39,7 @@ import math
 import numbers
 import re
 import tomllib
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, is_dataclass
 from pathlib import Path
 from typing import Any
 
@@ -66,6 +66,7 @@ __all__ = [
     "added_field",
     "register_controller_config",
     "controller_config_class",
+    "register_detector_config",
 ]
 
 
@@ -171,6 +172,8 @@ def _serialised_fields(section) -> dict[str, Any]:
             continue
         if isinstance(v, tuple):
             v = [list(p) for p in v]
+        elif is_dataclass(v):  # a sub-table: a registered detector's own fields
+            v = _serialised_fields(v)
         out[f.name] = v
     return out
 
@@ -396,22 +399,30 @@ class CommConfig:
 
 @dataclass(frozen=True)
 class VisionConfig:
-    """Two-state Markov detector per (robot, target) (SPEC §3).
+    """The detector (SPEC §3) and the geometry of the view.
 
-    Long-run detection probability ``P_s = P_u2s / (P_u2s + 1 − P_s2s)``.
+    The default detector, ``markov``, is the study's two-state Markov chain per (robot,
+    target), with long-run detection probability ``P_s = P_u2s / (P_u2s + 1 − P_s2s)``; its
+    fields ``p_s2s`` and ``p_u2s`` stay at the top of the section (the layout keys were made
+    with). Another registered model (``vision.detector``, :func:`swarmforage.models.vision.register_detector`)
+    takes its own fields in ``detector_params`` — a table in TOML and JSON, an instance of
+    the model's config dataclass here — and then ``p_s2s``/``p_u2s`` must keep their defaults.
     """
 
-    p_s2s: float = 1.0
+    p_s2s: float = 1.0  # the markov detector's fields
     p_u2s: float = 1.0
     rate_hz: float = 40.0  # vision updates per second (40 = every step)
     range_m: float = 3.0
     fov_deg: float = 360.0
     fov_wrap_bug: bool = False
     preset: str | None = None  # informational: the detector preset the numbers came from
+    detector: str = added_field("markov")  # the detector model (models.vision.DETECTORS)
+    detector_params: Any = added_field(None)  # a registered detector's own fields (its config dataclass)
 
     def __post_init__(self):
         _set(self, "p_s2s", _check_number("vision.p_s2s", self.p_s2s, 0.0, 1.0))
         _set(self, "p_u2s", _check_number("vision.p_u2s", self.p_u2s, 0.0, 1.0))
+        _check_detector(self)
         rate = _check_number("vision.rate_hz", self.rate_hz, 0.0, None, lo_open=True)
         if rate not in VISION_RATES_HZ:
             raise ConfigError("vision.rate_hz", self.rate_hz,
@@ -427,6 +438,53 @@ class VisionConfig:
         from .models.vision import stationary_p_s
 
         return stationary_p_s(self.p_s2s, self.p_u2s)
+
+
+#: detector model name -> the dataclass of its own fields (``None``: none beyond ``p_s2s``/``p_u2s``).
+#: :func:`swarmforage.models.vision.register_detector` adds entries (:func:`register_detector_config`).
+DETECTOR_CONFIGS: dict[str, type | None] = {"markov": None}
+
+
+def register_detector_config(name: str, config_class: type | None) -> None:
+    """Make ``name`` a valid ``vision.detector`` whose ``detector_params`` are a ``config_class``."""
+    if not isinstance(name, str) or not re.match(r"^[A-Za-z][A-Za-z0-9_-]*$", name):
+        raise ConfigError("vision.detector", name, "a detector name must be letters, digits, '-' or '_'")
+    if name == "markov":
+        raise ConfigError("vision.detector", name, "is the built-in detector; choose another name")
+    DETECTOR_CONFIGS[name] = config_class
+
+
+def _check_detector(vision) -> None:
+    """``vision.detector`` is registered and ``detector_params`` are its own fields (built into its dataclass)."""
+    _check_choice("vision.detector", vision.detector, tuple(DETECTOR_CONFIGS))
+    klass = DETECTOR_CONFIGS[vision.detector]
+    given = vision.detector_params
+    if klass is None:
+        if given not in (None, {}):
+            raise ConfigError("vision.detector_params", given,
+                              f"detector {vision.detector} has no own fields (the markov chain's are vision.p_s2s, vision.p_u2s)")
+        _set(vision, "detector_params", None)
+        return
+    for name in ("p_s2s", "p_u2s"):
+        if getattr(vision, name) != 1.0:
+            raise ConfigError(f"vision.{name}", getattr(vision, name),
+                              f"is a field of the markov detector; detector {vision.detector} takes its own in "
+                              "vision.detector_params (leave it at 1)")
+    if given is None:
+        given = {}
+    if isinstance(given, dict):
+        allowed = {f.name for f in fields(klass)}
+        for key in given:
+            if key not in allowed:
+                raise ConfigError(f"vision.detector_params.{key}", given[key],
+                                  "unknown field; allowed: " + ", ".join(sorted(allowed)))
+        try:
+            given = klass(**given)
+        except TypeError as exc:
+            raise ConfigError("vision.detector_params", given, str(exc)) from None
+    elif not isinstance(given, klass):
+        raise ConfigError("vision.detector_params", type(given).__name__, f"must be a {klass.__name__} or a table")
+    _set(vision, "detector_params", given)
 
 
 @dataclass(frozen=True)

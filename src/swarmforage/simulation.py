@@ -54,6 +54,7 @@ class NumbaRun:
         from .engine.kernel import compile_engine
         from .engine.state import build_params, initial_state
         from .models.noise import noise_form
+        from .models.vision import detector_model
 
         self.config = config
         self.seed = seed
@@ -62,7 +63,8 @@ class NumbaRun:
         self.st = initial_state(config, self.pr)
         self.cp = controller.params(config, prepared)
         self.cs = controller.state(config, self.cp, self.pr.world.n, self.pr.world.T)
-        self.engine = compile_engine(controller, noise_form(config.comm.noise_form))
+        self.engine = compile_engine(controller, noise_form(config.comm.noise_form),
+                                     detector_model(config.vision.detector))
 
     @property
     def step_count(self) -> int:

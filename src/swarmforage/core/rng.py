@@ -40,6 +40,7 @@ NOISE = 3  # normal index k: block noise of signal k (0 repulsion, 1 attraction)
 AVOID = 4  # index 0: side, 1: angle, 2: escape length, 3: abandon
 NOISE_TERM = 5  # original noise form: normal index = source robot (its relative std s_j)
 CONTROLLER = 6  # a registered controller's own draws (index: its choice); the built-ins use TUMBLE
+NOISE_SAMPLE = 7  # a non-Gaussian noise form's per-sample draws (index: its choice; models.noise)
 
 
 @kernel_jit

@@ -47,7 +47,7 @@ from ..core.jit import kernel_jit
 from ..models.comm import filter_sample, sound_sums
 from ..modes import ACQUIRE, AVOID, DRIVE, GOAL_NEST, HOLD, HOME, NO_OVERRIDE, PARKED, PICK, SEARCH
 from .motion import blocking_obstacle, clamp_turn, refresh_neighbours, wrap
-from .perception import update_vision
+from .perception import make_update_vision
 from .state import PICKED, STEP
 
 __all__ = ["Engine", "compile_engine", "begin_avoidance", "grab"]
@@ -119,19 +119,22 @@ class Engine(NamedTuple):
 _ENGINES: dict[tuple, Engine] = {}
 
 
-def compile_engine(controller, noise) -> Engine:
-    """The engine specialised to ``controller`` (a :class:`~swarmforage.controllers.base.Controller`) and ``noise``.
+def compile_engine(controller, noise, detector) -> Engine:
+    """The engine specialised to ``controller`` (a :class:`~swarmforage.controllers.base.Controller`),
+    ``noise`` (a :class:`~swarmforage.models.noise.NoiseForm`) and ``detector`` (a
+    :class:`~swarmforage.models.vision.DetectorModel`).
 
-    Built once per process and pair; numba compiles it on first call (or loads it from its
+    Built once per process and triple; numba compiles it on first call (or loads it from its
     disk cache).
     """
-    key = (controller.name, controller.identity, noise.name)
+    key = (controller.name, controller.identity, noise.name, detector.name)
     if key not in _ENGINES:
-        _ENGINES[key] = _build(controller, noise, f"{controller.name}:{controller.identity}|{noise.name}")
+        _ENGINES[key] = _build(controller, noise, detector,
+                               f"{controller.name}:{controller.identity}|{noise.name}|{detector.name}")
     return _ENGINES[key]
 
 
-def _build(controller, noise, label: str) -> Engine:
+def _build(controller, noise, detector, label: str) -> Engine:
     decide = controller.decide
     broadcast = controller.broadcast
     picked_hook = controller.picked
@@ -139,6 +142,9 @@ def _build(controller, noise, label: str) -> Engine:
     uses_vision = bool(controller.uses_vision)
     may_abandon = bool(controller.may_abandon)
     noise_variance = noise.variance
+    noise_reading = noise.reading
+    gaussian = bool(noise.gaussian)
+    update_vision = make_update_vision(detector)
 
     def act_all(k, k_step, st, pr, cs, cp):
         """Decision and motion of every robot for step ``k`` (Algorithm 1), in index order."""
@@ -257,6 +263,22 @@ def _build(controller, noise, label: str) -> Engine:
                                     pause_left, run_left, pw.escape_every_bump, may_abandon, pw.abandon_p,
                                     pw.pause_steps, pw.escape_min, pw.escape_max)
 
+    if gaussian:
+        def hear(k_step, xy, bcast, se, pc):
+            """The noise form's variance of this step's sums, aggregated into one draw per filter block."""
+            noise_variance(k_step, xy, bcast, se.V, pc, se.W)  # the one place noise enters
+            filter_sample(se.S, se.W, pc.queue, k_step, se.blk_sum, se.blk_var, se.blk_cnt, se.prev, se.curr,
+                          se.dI, se.nblocks)
+    else:
+        def hear(k_step, xy, bcast, se, pc):
+            """A non-Gaussian form: its noisy reading of each sum, drawn per sample, averaged by the filter.
+
+            ``W`` is never written on this path and stays 0, so the filter adds no draw of its own.
+            """
+            noise_reading(k_step, xy, bcast, se.S, se.V, pc, se.R)  # the one place noise enters
+            filter_sample(se.R, se.W, pc.queue, k_step, se.blk_sum, se.blk_var, se.blk_cnt, se.prev, se.curr,
+                          se.dI, se.nblocks)
+
     def communicate(k_step, st, pr, cs, cp):
         """Phase 1: who broadcasts what, what each robot hears, its noise, one filter sample each (SPEC §4)."""
         n = pr.world.n
@@ -273,9 +295,7 @@ def _build(controller, noise, label: str) -> Engine:
         xy = st.swarm.xy
         sound_sums(st.tallies.counters[STEP], xy, bcast, pc.A0, pc.Ae, pc.alpha, pc.exact_exp, pc.pair_refresh,
                    wk.pair_d, wk.pair_e, wk.pair_at, se.S, se.V, se.cnt)
-        noise_variance(k_step, xy, bcast, se.V, pc, se.W)  # the one place noise enters
-        filter_sample(se.S, se.W, pc.queue, k_step, se.blk_sum, se.blk_var, se.blk_cnt, se.prev, se.curr, se.dI,
-                      se.nblocks)
+        hear(k_step, xy, bcast, se, pc)
 
     def step(st, pr, cs, cp):
         """Advance the whole swarm by one time step ``dt``."""
@@ -289,7 +309,7 @@ def _build(controller, noise, label: str) -> Engine:
             wk = st.work
             update_vision(ks, sw.xy, sw.heading, sw.mode, pr.world.targets, st.targets.picked, pv.grid_nx, pv.cell,
                           pr.world.half, pv.cell_start, pv.cell_items, pv.range2, pv.skin, pv.fov_full, pv.fov_half,
-                          pv.fov_bug, pv.p_s2s, pv.p_u2s, se.seen, se.seen_list, se.seen_cnt, wk.scratch, wk.cand,
+                          pv.fov_bug, pv.detector, pv.draws, se.seen, se.seen_list, se.seen_cnt, wk.scratch, wk.cand,
                           wk.cand_cnt, wk.cand_at)
         if uses_sound:
             communicate(ks, st, pr, cs, cp)
@@ -307,10 +327,11 @@ def _build(controller, noise, label: str) -> Engine:
     # One cache index file per (controller, noise form): numba names it after the qualified
     # name, and an index that mentions a controller's records can only be read where that
     # controller is loaded.
-    prefix = f"engine_{controller.name}_{controller.identity}_{noise.name}"
-    for fn in (act_all, communicate, step, run_until):
+    prefix = f"engine_{controller.name}_{controller.identity}_{noise.name}_{detector.name}"
+    for fn in (act_all, hear, communicate, step, run_until):
         fn.__qualname__ = f"{prefix}.{fn.__name__}"
     act_all = kernel_jit(act_all, inline="always", label=f"act_all[{label}]")
+    hear = kernel_jit(hear, inline="always", label=f"hear[{label}]")
     communicate = kernel_jit(communicate, inline="always", label=f"communicate[{label}]")
     step = kernel_jit(step, inline="always", label=f"step[{label}]")
     run_until = kernel_jit(run_until, label=f"run_until[{label}]")

@@ -72,8 +72,8 @@ class CommParams(NamedTuple):
 
 class VisionParams(NamedTuple):
     vis_every: int  # steps between vision updates
-    p_s2s: float
-    p_u2s: float
+    detector: tuple  # the detector model's own parameters (models.vision), read only by its detect function
+    draws: bool  # whether the detector makes random draws
     range2: float  # m^2
     skin: float  # m, margin of the vision candidate lists
     fov_full: bool
@@ -113,7 +113,8 @@ class Senses(NamedTuple):
     bcast: np.ndarray  # (n,) int64: 0 silent, 1 repulsion, 2 attraction
     S: np.ndarray  # (2, n) this step's noise-free sums per signal
     V: np.ndarray  # (2, n) sums of squares
-    W: np.ndarray  # (2, n) this step's noise variance of S (models.noise)
+    W: np.ndarray  # (2, n) this step's noise variance of S (Gaussian noise forms, models.noise; else 0)
+    R: np.ndarray  # (2, n) this step's noisy readings of S (non-Gaussian noise forms only)
     cnt: np.ndarray  # (2, n) int64 sources heard
     blk_sum: np.ndarray  # (2, n)
     blk_var: np.ndarray  # (2, n)
@@ -179,6 +180,7 @@ def engine_behaviour(config: SimConfig) -> dict:
 def build_params(config: SimConfig, seed: int) -> Params:
     """Flatten a validated config into the engine's parameter records (the controller's are its own)."""
     from ..models.noise import noise_form
+    from ..models.vision import detector_model
 
     w, sw, cm, v, run = config.world, config.swarm, config.comm, config.vision, config.run
     b = engine_behaviour(config)
@@ -202,8 +204,11 @@ def build_params(config: SimConfig, seed: int) -> Params:
     comm = CommParams(A0=cm.A0, Ae=cm.Ae, alpha=cm.alpha, exact_exp=-cm.alpha * diag < EXP_NEG_MIN,
                       pair_refresh=pair_refresh_steps(cm.alpha, step_len), queue=cm.queue,
                       noise=noise_form(cm.noise_form).params(cm))
+    detector = detector_model(v.detector)
+    det = tuple(detector.params(v))
     vision = VisionParams(
-        vis_every=int(round(1.0 / (v.rate_hz * run.dt))), p_s2s=v.p_s2s, p_u2s=v.p_u2s, range2=v.range_m ** 2,
+        vis_every=int(round(1.0 / (v.rate_hz * run.dt))), detector=det, draws=bool(detector.draws(det)),
+        range2=v.range_m ** 2,
         skin=VISION_SKIN, fov_full=v.fov_deg >= 360.0, fov_half=math.radians(v.fov_deg) / 2.0,
         fov_bug=v.fov_wrap_bug, grid_nx=nx, cell=cell, cell_start=cstart, cell_items=citems,
     )
@@ -224,7 +229,7 @@ def initial_state(config: SimConfig, params: Params) -> State:
         override_heading=np.full(n, np.nan))
     senses = Senses(
         seen=np.zeros((n, T), dtype=np.uint8), seen_list=i(n, T), seen_cnt=i(n), bcast=i(n), S=f(2, n),
-        V=f(2, n), W=f(2, n), cnt=i(2, n), blk_sum=f(2, n), blk_var=f(2, n), blk_cnt=i(n), prev=f(2, n),
+        V=f(2, n), W=f(2, n), R=f(2, n), cnt=i(2, n), blk_sum=f(2, n), blk_var=f(2, n), blk_cnt=i(n), prev=f(2, n),
         curr=f(2, n), dI=f(2, n), nblocks=i(n))
     targets = TargetState(picked=np.zeros(T, dtype=np.uint8), pick_time=np.full(T, np.nan),
                           picked_by=np.full(T, -1, dtype=np.int64))

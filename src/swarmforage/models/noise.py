@@ -10,6 +10,15 @@ turns the comm section into a tuple of numbers, its ``variance`` is a compiled f
 :class:`~swarmforage.engine.state.CommParams`, whose ``noise`` field is that tuple). No file
 under ``engine/`` changes: the engine is compiled around whichever form a run uses.
 
+Gaussian and other forms. Aggregating a block into one draw is exact only for Gaussian
+noise (a sum of independent Gaussians is Gaussian; :mod:`swarmforage.models.comm`), so it
+is an optimisation of the Gaussian forms (``paper``, ``original``, which give ``variance``).
+A form with any other distribution gives ``reading`` instead and is drawn per sample:
+``reading(k_step, xy, bcast, S, V, comm, R)`` writes ``R[k, i]``, this step's noisy reading
+of listener ``i``'s sum of signal ``k`` (``S``, ``V`` the noise-free sums and sums of
+squares), and the filter averages those readings with no draw of its own. Its draws should
+use ``rng.robot_key(k_step, i)`` with the purpose ``rng.NOISE_SAMPLE``.
+
 Forms:
 
 - ``paper``: ε ~ N(0, (c·x)²) per term, so ``W = (c·x)²·Σ_j A_j² = (c·x)²·V``;
@@ -31,11 +40,25 @@ __all__ = ["NoiseForm", "NOISE_FORMS", "register_noise_form", "noise_form"]
 
 @dataclass(frozen=True)
 class NoiseForm:
-    """One noise form: ``params(comm_config) -> tuple`` and the compiled ``variance`` (see the module docstring)."""
+    """One noise form: ``params(comm_config) -> tuple`` and either a compiled ``variance`` (a
+    Gaussian form, aggregated per block) or a compiled ``reading`` (any other form, drawn per
+    sample); see the module docstring.
+    """
 
     name: str
     params: Callable
-    variance: object
+    variance: object = None
+    reading: object = None
+
+    def __post_init__(self):
+        if (self.variance is None) == (self.reading is None):
+            raise ConfigError(f"noise form {self.name}", "variance/reading",
+                              "give exactly one: variance (Gaussian, block draws) or reading (per-sample draws)")
+
+    @property
+    def gaussian(self) -> bool:
+        """Whether the form is Gaussian (one aggregated draw per filter block) rather than drawn per sample."""
+        return self.reading is None
 
 
 @kernel_jit(inline="always")

@@ -11,16 +11,26 @@ Presets are the study's measured means over tracked litter objects, convention
 P_u2s = 1/(unseen + 1)), from the authors' ``track-detections`` repository (master
 177abd84), files ``TPandFN_probability_means_nafilter_0.csv`` for video at 50 fps and the
 same video sampled at 1 fps (``shared/data/original/vision/{50fps,1fps}/``).
+
+Detector models as plug-ins. The chain is one entry, ``markov``, of :data:`DETECTORS`; a
+:class:`DetectorModel` registered with :func:`register_detector` adds another, selected by
+``vision.detector``, with its own fields in ``vision.detector_params`` (its own frozen
+dataclass, validated on construction). The engine calls the model's compiled ``detect`` at
+exactly one place — for each target in view at a vision update
+(:func:`swarmforage.engine.perception.make_update_vision`) — and is compiled around
+whichever model a run uses, so a new model touches no file under ``engine/``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 from ..core import rng
 from ..core.jit import kernel_jit
 
-__all__ = ["DetectorPreset", "PRESETS", "stationary_p_s", "chain_next", "get_preset", "register_preset"]
+__all__ = ["DetectorPreset", "PRESETS", "stationary_p_s", "chain_next", "get_preset", "register_preset",
+           "DetectorModel", "DETECTORS", "register_detector", "detector_model", "markov_detect"]
 
 
 @dataclass(frozen=True)
@@ -57,6 +67,74 @@ def chain_next(was_seen, k_robot, target, p_s2s, p_u2s):
     if p <= 0.0:
         return False
     return rng.uniform(k_robot, rng.VISION, target) < p
+
+
+@kernel_jit(inline="always")
+def markov_detect(was_seen, k_robot, target, det):
+    """The ``markov`` model's ``detect``: :func:`chain_next` with ``det = (P_s2s, P_u2s)``."""
+    return chain_next(was_seen, k_robot, target, det[0], det[1])
+
+
+def _markov_params(vision) -> tuple:
+    return (vision.p_s2s, vision.p_u2s)
+
+
+def _markov_draws(det: tuple) -> bool:
+    """The chain needs random draws unless both probabilities are 0 or 1."""
+    return bool((0.0 < det[0] < 1.0) or (0.0 < det[1] < 1.0))
+
+
+def _always_draws(det: tuple) -> bool:
+    return True
+
+
+@dataclass(frozen=True)
+class DetectorModel:
+    """One detector model: whether a target in view is seen at a vision update.
+
+    Attributes
+    ----------
+    name : the ``vision.detector`` value that selects it.
+    params : ``params(vision_config) -> tuple`` of numbers, the engine's ``VisionParams.detector``
+        (read only by ``detect``); for a registered model its fields are
+        ``vision_config.detector_params``, an instance of ``config``.
+    detect : compiled ``detect(was_seen, k_robot, target, det) -> bool``: the next state of the
+        (robot, target) pair, ``was_seen`` its state at the previous update, ``k_robot`` the
+        robot's key of this step (draw with ``rng.uniform(k_robot, rng.VISION, target)``), ``det``
+        the tuple from ``params``. Decorate with ``kernel_jit(inline="always")``; no allocation.
+    draws : ``draws(det) -> bool``: whether ``detect`` makes random draws (else the engine
+        skips computing the robot's key).
+    config : the frozen dataclass of the model's own fields (``None`` for ``markov``, whose
+        fields are ``vision.p_s2s`` and ``vision.p_u2s`` — the legacy layout, kept for keys).
+    """
+
+    name: str
+    params: Callable
+    detect: object
+    draws: Callable = _always_draws
+    config: type | None = None
+
+
+#: name -> detector model; ``markov`` (the study's chain) is the default.
+DETECTORS: dict[str, DetectorModel] = {
+    "markov": DetectorModel("markov", _markov_params, markov_detect, _markov_draws),
+}
+
+
+def register_detector(model: DetectorModel) -> None:
+    """Add a detector model for this process: its name becomes a valid ``vision.detector``."""
+    from ..config import register_detector_config
+
+    register_detector_config(model.name, model.config)
+    DETECTORS[model.name] = model
+
+
+def detector_model(name: str) -> DetectorModel:
+    if name not in DETECTORS:
+        from ..core.errors import ConfigError
+
+        raise ConfigError("vision.detector", name, "must be one of " + ", ".join(DETECTORS))
+    return DETECTORS[name]
 
 
 _SRC = "elcymon/track-detections@177abd84 TPandFN_probability_means_nafilter_0.csv"
