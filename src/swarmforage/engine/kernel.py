@@ -19,9 +19,11 @@ Per step (SPEC §3–5), in this order — the phases are the engine's:
 
 The engine names no controller: :func:`compile_engine` builds ``step`` and ``run_until``
 as closures over a controller's compiled functions and flags
-(:class:`~swarmforage.controllers.base.Controller`) and a noise form's variance
-(:mod:`swarmforage.models.noise`), so each run compiles and executes only its own
-controller's code. numba's disk cache keys such a closure by its cells; the dispatchers in
+(:class:`~swarmforage.controllers.base.Controller`), a noise form's ``variance`` (Gaussian:
+one draw per filter block) or ``reading`` (any other form: drawn per sample)
+(:mod:`swarmforage.models.noise`) and a detector model's ``detect``
+(:mod:`swarmforage.models.vision`), so each run compiles and executes only its own
+controller's, noise form's and detector's code. numba's disk cache keys such a closure by its cells; the dispatchers in
 them have stable identities (:func:`swarmforage.core.jit.stable_dispatcher`), so a new
 process loads the compiled kernel instead of compiling it again.
 
