@@ -42,15 +42,20 @@ def test_adding_a_defaulted_field_moves_no_key(section, monkeypatch):
     existing = [c.to_dict() for c in configs()]
     before = [(SimConfig.from_dict(d).key(), run_seed("exp", config_key(SimConfig.from_dict(d).to_json()), 0))
               for d in existing]
-    old = cfgmod._SECTIONS[section]
-    grown = dataclasses.make_dataclass(old.__name__, [("brand_new", float, added_field(1.5))], bases=(old,),
-                                       frozen=True)
+    def grow(old):
+        return dataclasses.make_dataclass(old.__name__, [("brand_new", float, added_field(1.5))], bases=(old,),
+                                          frozen=True)
+
+    grown = grow(cfgmod._SECTIONS[section])
     monkeypatch.setitem(cfgmod._SECTIONS, section, grown)
-    if section == "controller":
+    if section == "controller":  # each built-in has its own class: grow every one
         for kind in cfgmod.CONTROLLERS:
-            monkeypatch.setitem(cfgmod.CONTROLLER_CONFIGS, kind, grown)
+            monkeypatch.setitem(cfgmod.CONTROLLER_CONFIGS, kind,
+                                grown if kind == "repatt" else grow(cfgmod.BUILTIN_CONTROLLER_CONFIGS[kind]))
     rebuilt = [SimConfig.from_dict(d) for d in existing]
-    assert all(isinstance(getattr(c, section), grown) for c in rebuilt)
+    assert all(isinstance(getattr(c, section), grown if section != "controller"
+                          else cfgmod.CONTROLLER_CONFIGS[c.controller.kind]) for c in rebuilt)
+    assert all(hasattr(getattr(c, section), "brand_new") for c in rebuilt)
     after = [(c.key(), run_seed("exp", config_key(c.to_json()), 0)) for c in rebuilt]
     assert after == before
     changed = SimConfig.from_dict({**existing[0], section: {**existing[0][section], "brand_new": 2.5}})

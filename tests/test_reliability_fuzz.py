@@ -99,8 +99,9 @@ def config_dicts(draw):
 
 
 def _runs_ten_seconds(config: SimConfig) -> None:
-    short = config.replace(run={"max_time": 10.0},
-                           controller={"plan_iterations": min(config.controller.plan_iterations, 20)})
+    short = config.replace(run={"max_time": 10.0})
+    if config.controller.kind == "alns":  # only route following has planner fields (config.RouteConfig)
+        short = short.replace(controller={"plan_iterations": min(config.controller.plan_iterations, 20)})
     result = simulate(short, 0)
     assert result.t_end <= 10.0 + 1e-9 and result.steps == round(result.t_end / short.run.dt)
     assert np.all(np.isfinite(result.robot_distance))

@@ -27,6 +27,18 @@ default is therefore a key change and must never be done; give the field a new n
 A registered controller's section holds its ``kind`` and its own fields only, so registering
 one moves no other configuration's key.
 
+Legacy serialisation of the built-in controllers. RepAtt, Random Walk and route following
+each have their own class with their own fields (:class:`RepAttConfig`,
+:class:`RandomWalkConfig`, :class:`RouteConfig`, all with the committed-motion fields of
+:class:`CommittedMotionConfig`). Keys were made when they shared one class, so their sections
+serialise that class's field set, :data:`LEGACY_CONTROLLER_FIELDS`: a field of the set that a
+built-in does not own is a *legacy field* — accepted and checked on input, kept apart in the
+section's ``legacy`` tuple (values that differ from the old default), ignored by the
+controller, written back by :meth:`SimConfig.to_dict` (its old default when not given); a
+change of ``kind`` between built-ins carries the whole section, as the shared class did.
+Every existing configuration therefore keeps its JSON and key byte for byte.
+:func:`ControllerConfig` is the pre-redesign constructor (it builds the kind's class).
+
 The study's notations parse both ways: gains ``A4m100d-R1m10d`` (:func:`parse_gains`,
 :func:`format_gains`) and comm ``N100-Q40`` (:func:`parse_comm`, :func:`format_comm`).
 """
@@ -52,6 +64,12 @@ __all__ = [
     "WorldConfig",
     "SwarmConfig",
     "ControllerConfig",
+    "CommittedMotionConfig",
+    "RepAttConfig",
+    "RandomWalkConfig",
+    "RouteConfig",
+    "LEGACY_CONTROLLER_FIELDS",
+    "legacy_gains",
     "CommConfig",
     "VisionConfig",
     "RunLimits",
@@ -166,6 +184,12 @@ def _serialised_fields(section) -> dict[str, Any]:
     out = {}
     for f in fields(section):
         v = getattr(section, f.name)
+        if f.metadata.get(LEGACY):  # a built-in controller: the legacy field set, own fields or not
+            legacy = dict(v)
+            for name, default in LEGACY_CONTROLLER_FIELDS.items():
+                if not hasattr(section, name) and legacy.get(name, default) is not None:
+                    out[name] = legacy.get(name, default)
+            continue
         if v is None:
             continue
         if f.metadata.get(ADDED) and v == f.default:
@@ -308,11 +332,94 @@ class SwarmConfig:
         _set(self, "pause_before_turn", _check_number("swarm.pause_before_turn", self.pause_before_turn, 0.0, 60.0))
 
 
-@dataclass(frozen=True)
-class ControllerConfig:
-    """Algorithm 1 of the study (SPEC §5): RepAtt, Random Walk (all gains 1) or route following.
+#: The controller section as it was before each built-in had its own class: every field of
+#: the one class RepAtt, Random Walk and route following shared, with its default. Every key
+#: made so far was made from this field set (the legacy serialisation rule, module docstring).
+LEGACY_CONTROLLER_FIELDS: dict[str, Any] = {
+    "kind": "repatt", "a_m": 4.0, "a_d": 100.0, "r_m": 1.0, "r_d": 10.0, "base_tumble": 0.0025,
+    "tumble_mean_deg": 180.0, "tumble_std_deg": 90.0, "pick_time": 5.0, "escape_min": 0.0, "escape_max": 1.0,
+    "escape_run": "every_bump", "abandon_prob": 0.5, "broadcast_rule": "paper", "home_when_none_left": False,
+    "plan_targets": None, "plan_iterations": 25_000, "plan_seed": 0,
+}
 
-    ``P_t = min(1, P_b · G_r · G_a)`` with ``G_r ∈ {r_m, 1, 1/r_d}``, ``G_a ∈ {1/a_d, 1, a_m}``.
+#: metadata key of the built-ins' ``legacy`` field (values of the legacy field set a class does not own)
+LEGACY = "swarmforage_legacy"
+
+
+def _controller_value(name: str, value: Any, values: dict[str, Any]) -> Any:
+    """One built-in controller field, checked (``values``: the section's other values, for ``escape_max``)."""
+    f = f"controller.{name}"
+    if name in ("a_m", "a_d", "r_m", "r_d"):
+        return _check_number(f, value, 1.0, 1e12)
+    if name == "base_tumble":
+        return _check_number(f, value, 0.0, 1.0)
+    if name == "tumble_mean_deg":
+        return _check_number(f, value, -360.0, 360.0)
+    if name == "tumble_std_deg":
+        return _check_number(f, value, 0.0, 3600.0)
+    if name == "pick_time":
+        return _check_number(f, value, 0.0, 3600.0)
+    if name == "escape_min":
+        return _check_number(f, value, 0.0, 100.0)
+    if name == "escape_max":
+        return _check_number(f, value, values.get("escape_min", 0.0), 100.0)
+    if name == "escape_run":
+        return _check_choice(f, value, ESCAPE_RUNS)
+    if name == "abandon_prob":
+        return _check_number(f, value, 0.0, 1.0)
+    if name == "broadcast_rule":
+        return _check_choice(f, value, BROADCAST_RULES)
+    if name == "home_when_none_left":
+        return _check_bool(f, value)
+    if name == "plan_targets":
+        return None if value is None else _check_int(f, value, 1)
+    if name in ("plan_iterations", "plan_seed"):
+        return _check_int(f, value, 0)
+    raise ConfigError(f, value, "is not a field of a built-in controller")
+
+
+@dataclass(frozen=True)
+class CommittedMotionConfig:
+    """The fields of the engine's committed motions that every built-in controller has (SPEC §5.1).
+
+    ``pick_time`` s standing at each pick; after a bump, a straight escape run of
+    ``U[escape_min, escape_max]`` m — after every bump (``every_bump``, paper) or only when
+    homing or when an acquiring robot abandons its target with probability ``abandon_prob``
+    (``homing_or_abandon``, original).
+    """
+
+    pick_time: float = 5.0  # s
+    escape_min: float = 0.0  # m
+    escape_max: float = 1.0  # m
+    escape_run: str = "every_bump"
+    abandon_prob: float = 0.5
+    legacy: tuple = field(default=(), repr=False, metadata={LEGACY: True})  # see LEGACY_CONTROLLER_FIELDS
+
+    def __post_init__(self):
+        own = {f.name for f in fields(self)} - {"kind", "legacy"}
+        values = {name: getattr(self, name) for name in own}
+        # the legacy set's fields are checked here; a field a subclass adds is checked by it
+        for name in sorted(own & set(LEGACY_CONTROLLER_FIELDS), key=lambda n: n == "escape_max"):
+            values[name] = _controller_value(name, values[name], values)
+            _set(self, name, values[name])
+        if "kind" in {f.name for f in fields(self)}:
+            _check_choice("controller.kind", self.kind, (type(self).__dataclass_fields__["kind"].default,))
+        legacy = dict(self.legacy)
+        for name, value in legacy.items():
+            if name in own or name not in LEGACY_CONTROLLER_FIELDS or name == "kind":
+                raise ConfigError(f"controller.{name}", value, f"is not a legacy field of {type(self).__name__}")
+            legacy[name] = _controller_value(name, value, legacy)
+        # kept sorted, and only where they differ from the legacy default: equal sections compare equal
+        _set(self, "legacy", tuple(sorted((k, v) for k, v in legacy.items() if v != LEGACY_CONTROLLER_FIELDS[k])))
+
+
+@dataclass(frozen=True)
+class RepAttConfig(CommittedMotionConfig):
+    """RepAtt, Algorithm 1 of the study (SPEC §5): ``P_t = min(1, P_b · G_r · G_a)``.
+
+    ``G_r ∈ {r_m, 1, 1/r_d}``, ``G_a ∈ {1/a_d, 1, a_m}`` by the sign of the last change of the
+    filtered repulsion and attraction; ``base_tumble`` is ``P_b`` per 25 ms step; tumble angles
+    ``N(tumble_mean_deg, tumble_std_deg)``; ``broadcast_rule`` who broadcasts what (§9).
     """
 
     kind: str = "repatt"
@@ -323,47 +430,73 @@ class ControllerConfig:
     base_tumble: float = 0.0025  # P_b per 25 ms step
     tumble_mean_deg: float = 180.0
     tumble_std_deg: float = 90.0
-    pick_time: float = 5.0  # s
-    escape_min: float = 0.0  # m, straight run after a bump ~ U[escape_min, escape_max]
-    escape_max: float = 1.0  # m
-    escape_run: str = "every_bump"
-    abandon_prob: float = 0.5
     broadcast_rule: str = "paper"
     home_when_none_left: bool = False
-    plan_targets: int | None = None  # alns: targets the plan collects (None = the stopping count)
-    plan_iterations: int = 25_000  # alns: ALNS iterations
-    plan_seed: int = 0  # alns: the planner's own seed (plans are cached per world, robots, k, seed)
-
-    def __post_init__(self):
-        _check_choice("controller.kind", self.kind, CONTROLLERS)
-        if self.plan_targets is not None:
-            _set(self, "plan_targets", _check_int("controller.plan_targets", self.plan_targets, 1))
-        _set(self, "plan_iterations", _check_int("controller.plan_iterations", self.plan_iterations, 0))
-        _set(self, "plan_seed", _check_int("controller.plan_seed", self.plan_seed, 0))
-        for name in ("a_m", "a_d", "r_m", "r_d"):
-            _set(self, name, _check_number(f"controller.{name}", getattr(self, name), 1.0, 1e12))
-        _set(self, "base_tumble", _check_number("controller.base_tumble", self.base_tumble, 0.0, 1.0))
-        _set(self, "tumble_mean_deg", _check_number("controller.tumble_mean_deg", self.tumble_mean_deg, -360.0, 360.0))
-        _set(self, "tumble_std_deg", _check_number("controller.tumble_std_deg", self.tumble_std_deg, 0.0, 3600.0))
-        _set(self, "pick_time", _check_number("controller.pick_time", self.pick_time, 0.0, 3600.0))
-        _set(self, "escape_min", _check_number("controller.escape_min", self.escape_min, 0.0, 100.0))
-        _set(self, "escape_max", _check_number("controller.escape_max", self.escape_max, self.escape_min, 100.0))
-        _check_choice("controller.escape_run", self.escape_run, ESCAPE_RUNS)
-        _set(self, "abandon_prob", _check_number("controller.abandon_prob", self.abandon_prob, 0.0, 1.0))
-        _check_choice("controller.broadcast_rule", self.broadcast_rule, BROADCAST_RULES)
-        _check_bool("controller.home_when_none_left", self.home_when_none_left)
 
     @property
     def gains(self) -> str:
         """The gains in the study's notation, e.g. ``A4m100d-R1m10d``."""
         return format_gains(self.a_m, self.a_d, self.r_m, self.r_d)
 
-    @property
-    def effective_gains(self) -> tuple[float, float, float, float]:
-        """Gains the kernel uses: all 1 for Random Walk (SPEC §5)."""
-        if self.kind == "rw":
-            return (1.0, 1.0, 1.0, 1.0)
-        return (self.a_m, self.a_d, self.r_m, self.r_d)
+
+@dataclass(frozen=True)
+class RandomWalkConfig(CommittedMotionConfig):
+    """Random Walk (SPEC §5): silent, tumbling with the base probability ``P_b`` per step."""
+
+    kind: str = "rw"
+    base_tumble: float = 0.0025  # P_b per 25 ms step
+    tumble_mean_deg: float = 180.0
+    tumble_std_deg: float = 90.0
+    home_when_none_left: bool = False
+
+
+@dataclass(frozen=True)
+class RouteConfig(CommittedMotionConfig):
+    """Route following of the centralised ALNS plan (SPEC §7): its planner's settings.
+
+    ``plan_targets`` targets the plan collects (``None``: the run's stopping count),
+    ``plan_iterations`` ALNS iterations, ``plan_seed`` the planner's own seed (plans are
+    cached per world, robots, k and seed).
+    """
+
+    kind: str = "alns"
+    plan_targets: int | None = None
+    plan_iterations: int = 25_000
+    plan_seed: int = 0
+
+
+#: The built-in controllers' config classes, by kind.
+BUILTIN_CONTROLLER_CONFIGS: dict[str, type] = {"repatt": RepAttConfig, "rw": RandomWalkConfig, "alns": RouteConfig}
+
+
+def ControllerConfig(kind: str = "repatt", **values: Any):  # noqa: N802 - the pre-redesign constructor's name
+    """The built-in controller section of ``kind`` from any fields of the legacy set (the pre-redesign constructor).
+
+    ``ControllerConfig(kind="alns", plan_iterations=40)`` is ``RouteConfig(plan_iterations=40)``;
+    a legacy field the kind does not own is kept for the key only (module docstring).
+    """
+    return _build_section("controller", {"kind": kind, **values})
+
+
+def _builtin_controller(klass: type, values: dict[str, Any]):
+    """A built-in's section from a dict: its own fields, the legacy fields it does not own kept apart."""
+    own = {f.name for f in fields(klass)} - {"legacy"}
+    legacy = {k: v for k, v in values.items() if k not in own}
+    for key in legacy:
+        if key not in LEGACY_CONTROLLER_FIELDS:
+            raise ConfigError(f"controller.{key}", legacy[key],
+                              "unknown field; allowed: " + ", ".join(sorted(LEGACY_CONTROLLER_FIELDS)))
+    return klass(**{k: v for k, v in values.items() if k in own}, legacy=tuple(legacy.items()))
+
+
+def legacy_gains(section) -> str:
+    """The RepAtt gains a controller section carries: RepAtt's own, another built-in's legacy ones, else the default."""
+    if isinstance(section, CommittedMotionConfig):
+        have = {**LEGACY_CONTROLLER_FIELDS, **dict(section.legacy),
+                **{n: getattr(section, n) for n in ("a_m", "a_d", "r_m", "r_d") if hasattr(section, n)}}
+        return format_gains(have["a_m"], have["a_d"], have["r_m"], have["r_d"])
+    d = LEGACY_CONTROLLER_FIELDS
+    return format_gains(d["a_m"], d["a_d"], d["r_m"], d["r_d"])
 
 
 @dataclass(frozen=True)
@@ -524,17 +657,17 @@ def check_vision_steps(vision: "VisionConfig", run: RunLimits) -> None:
 _SECTIONS = {
     "world": WorldConfig,
     "swarm": SwarmConfig,
-    "controller": ControllerConfig,
+    "controller": RepAttConfig,  # the default kind's; the section's class follows its kind
     "comm": CommConfig,
     "vision": VisionConfig,
     "run": RunLimits,
 }
 
 
-#: controller kind -> its config dataclass. The built-ins share ControllerConfig; registered
+#: controller kind -> its config dataclass: the built-ins' own classes; registered
 #: controllers add theirs (:func:`register_controller_config`, called by
 #: ``swarmforage.register_controller``).
-CONTROLLER_CONFIGS: dict[str, type] = {kind: ControllerConfig for kind in CONTROLLERS}
+CONTROLLER_CONFIGS: dict[str, type] = dict(BUILTIN_CONTROLLER_CONFIGS)
 
 
 def register_controller_config(kind: str, config_class: type) -> None:
@@ -546,7 +679,7 @@ def register_controller_config(kind: str, config_class: type) -> None:
     if kind_field is None or kind_field.default != kind:
         raise ConfigError(f"{config_class.__name__}.kind", kind_field.default if kind_field else None,
                           f"a controller config needs a field kind: str = {kind!r}")
-    if kind in CONTROLLERS and config_class is not ControllerConfig:
+    if kind in CONTROLLERS and config_class is not BUILTIN_CONTROLLER_CONFIGS[kind]:
         raise ConfigError("controller.kind", kind, "is a built-in controller; choose another name")
     del names
     CONTROLLER_CONFIGS[kind] = config_class
@@ -573,9 +706,22 @@ def _section_class(name: str, values: dict[str, Any]) -> type:
     return _SECTIONS[name]
 
 
+def _accepted_fields(klass: type) -> set[str]:
+    """The fields a section of ``klass`` takes from a dict (a built-in controller: the legacy set too)."""
+    own = {f.name for f in fields(klass)}
+    if issubclass(klass, CommittedMotionConfig):
+        return (own - {"legacy"}) | set(LEGACY_CONTROLLER_FIELDS)
+    return own
+
+
 def _build_section(name: str, values: dict[str, Any]):
     """One section from a dict: unknown fields and wrong types are :class:`ConfigError`."""
     klass = _section_class(name, values)
+    if name == "controller" and issubclass(klass, CommittedMotionConfig):
+        try:
+            return _builtin_controller(klass, values)
+        except TypeError as exc:
+            raise ConfigError(name, values, str(exc)) from None
     allowed = {f.name for f in fields(klass)}
     for key in values:
         if key not in allowed:
@@ -615,7 +761,7 @@ class SimConfig:
 
     world: WorldConfig = field(default_factory=WorldConfig)
     swarm: SwarmConfig = field(default_factory=SwarmConfig)
-    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    controller: Any = field(default_factory=RepAttConfig)  # the class of its kind (CONTROLLER_CONFIGS)
     comm: CommConfig = field(default_factory=CommConfig)
     vision: VisionConfig = field(default_factory=VisionConfig)
     run: RunLimits = field(default_factory=RunLimits)
@@ -670,7 +816,7 @@ class SimConfig:
                 raise ConfigError(name, given, f"must be a table of {name}.FIELD values, e.g. [{name}] in TOML")
             values = {**base.get(name, {}), **(given or {})}
             klass = _section_class(name, values)
-            allowed = {f.name for f in fields(klass)}
+            allowed = _accepted_fields(klass)
             # a profile switch the section's class lacks (another controller's) is dropped
             values = {k: v for k, v in values.items()
                       if k in allowed or k not in base.get(name, {}) or k in (given or {})}
@@ -735,7 +881,9 @@ class SimConfig:
             if not isinstance(values, dict):
                 raise ConfigError(name, values, "must be a table of fields")
             new_class = _section_class(name, {**data[name], **values}) if name == "controller" else None
-            if new_class is not None and new_class is not type(self.controller):
+            between_builtins = issubclass(type(self.controller), CommittedMotionConfig) and new_class is not None \
+                and issubclass(new_class, CommittedMotionConfig)
+            if new_class is not None and new_class is not type(self.controller) and not between_builtins:
                 # a controller with another config class: the profile's switches it has, then the given values
                 own = {f.name for f in fields(new_class)}
                 switches = profile_defaults(self.profile).get("controller", {})

@@ -19,7 +19,7 @@ import json
 import sys
 import time
 
-from ..config import ConfigError, ControllerConfig, RunLimits, SimConfig, SwarmConfig
+from ..config import ConfigError, ControllerConfig, RouteConfig, RunLimits, SimConfig, SwarmConfig
 from . import UsageError
 from .common import add_world_options, refuse_overwriting_inputs, world_from_args
 
@@ -35,13 +35,13 @@ def register(subparsers) -> None:
     p.add_argument("--robots", type=int, default=None, help="robots (default 36; with --evaluate, the file's count)")
     p.add_argument("--targets", type=int, default=None, metavar="K",
                    help="targets to collect (default ceil(0.9 x T), 180 of 200)")
-    p.add_argument("--iterations", type=int, default=ControllerConfig.plan_iterations,
-                   help=f"ALNS iterations (default {ControllerConfig.plan_iterations})")
+    p.add_argument("--iterations", type=int, default=RouteConfig.plan_iterations,
+                   help=f"ALNS iterations (default {RouteConfig.plan_iterations})")
     p.add_argument("--seed", type=int, default=0, help="planner seed (default 0)")
     p.add_argument("--speed", type=float, default=SwarmConfig.speed, help=f"m/s (default {SwarmConfig.speed})")
     p.add_argument("--capacity", type=int, default=SwarmConfig.capacity, help=f"targets per trip (default {SwarmConfig.capacity})")
-    p.add_argument("--service", type=float, default=ControllerConfig.pick_time,
-                   help=f"stop after each pick, s (default {ControllerConfig.pick_time:g})")
+    p.add_argument("--service", type=float, default=RouteConfig.pick_time,
+                   help=f"stop after each pick, s (default {RouteConfig.pick_time:g})")
     p.add_argument("--evaluate", default=None, metavar="FILE", help="evaluate this route file (.xy or .csv) instead of planning")
     p.add_argument("--out", default=None, metavar="CSV", help="write the routes as CSV (robot,order,kind,target,x,y)")
     p.add_argument("--no-cache", action="store_true", help="plan afresh, not from/to the plan cache ($SWARMFORAGE_CACHE)")

@@ -4,9 +4,7 @@ The controller ``repatt``: searching robots broadcast repulsion, robots that see
 than they can carry broadcast attraction; a searching robot tumbles with
 ``P_t = min(1, P_b·G_r·G_a)``, the gains chosen by the sign of each filtered intensity's last
 change. Homing and acquiring are :func:`~swarmforage.controllers.base.home_or_acquire`.
-Its config is :class:`~swarmforage.config.ControllerConfig` (shared with ``rw`` and
-``alns``: the three built-ins keep the one ``controller`` section the study's keys were made
-from).
+Its config is :class:`~swarmforage.config.RepAttConfig`, its own fields only.
 """
 
 from __future__ import annotations
@@ -16,7 +14,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..config import ControllerConfig
+from ..config import RepAttConfig
 from ..core.jit import kernel_jit
 from ..modes import ATTRACTION, AVOID, HOME, PARKED, PICK, REPULSION, SEARCH, SILENT
 from .base import Controller, home_or_acquire, tumble
@@ -129,5 +127,5 @@ def label(config) -> str:
     return f"repatt {config.controller.gains} {config.comm.notation}"
 
 
-CONTROLLER = Controller(name="repatt", config=ControllerConfig, params=params, state=state, decide=decide,
+CONTROLLER = Controller(name="repatt", config=RepAttConfig, params=params, state=state, decide=decide,
                         broadcast=broadcast, uses_sound=True, label=label)

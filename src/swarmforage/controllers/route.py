@@ -12,7 +12,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..config import ControllerConfig
+from ..config import RouteConfig
 from ..core.jit import kernel_jit
 from ..modes import ACQUIRE, GOAL_NEST, HOLD, HOME, PARKED
 from .base import Controller, at_home, deliver
@@ -85,6 +85,6 @@ def picked(i, t, st, pr, cs, cp):
     cs.route_pos[i] += 1
 
 
-CONTROLLER = Controller(name="alns", config=ControllerConfig, params=params, state=state, decide=decide,
+CONTROLLER = Controller(name="alns", config=RouteConfig, params=params, state=state, decide=decide,
                         picked=picked, prepare=prepare, uses_vision=False, may_abandon=False,
                         label=lambda config: "alns")

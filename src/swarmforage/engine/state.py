@@ -169,9 +169,9 @@ def engine_behaviour(config: SimConfig) -> dict:
     They are fields of the built-in controllers' section (where the study puts them); a
     registered controller may declare fields of the same names, else the defaults apply.
     """
-    from ..config import ControllerConfig
+    from ..config import CommittedMotionConfig
 
-    base = ControllerConfig(escape_run="homing_or_abandon" if config.profile == "original" else "every_bump")
+    base = CommittedMotionConfig(escape_run="homing_or_abandon" if config.profile == "original" else "every_bump")
     c = config.controller
     return {k: getattr(c, k, getattr(base, k))
             for k in ("pick_time", "escape_min", "escape_max", "escape_run", "abandon_prob")}

@@ -32,7 +32,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from ..config import ConfigError, SimConfig
+from ..config import ConfigError, SimConfig, legacy_gains
 from ..worlds import WORLDS
 from .algorithms import algorithm_overrides, display_name
 from .base import DEFAULT_REPS, Experiment, GridPoint, QuickSettings, Resolved
@@ -184,7 +184,7 @@ def _point_config(base: SimConfig, labels: dict[str, Any], max_time: float | Non
     if "world" in labels:
         changes["world"] = {"name": labels["world"], "arena_side": WORLDS[labels["world"]].arena_side}
     if "algorithm" in labels:
-        for section, values in algorithm_overrides(labels["algorithm"], base.controller.gains).items():
+        for section, values in algorithm_overrides(labels["algorithm"], legacy_gains(base.controller)).items():
             changes.setdefault(section, {}).update(values)
     for axis, value in labels.items():
         if "." in axis:
