@@ -26,7 +26,13 @@ def reference_params(cfg, seed: int, routes=None) -> dict:
     """Every number the reference step needs, from the config and SPEC's constants."""
     from swarmforage.worlds import resolve_targets
 
-    w, sw, c, cm, v, run = cfg.world, cfg.swarm, cfg.controller, cfg.comm, cfg.vision, cfg.run
+    from types import SimpleNamespace
+
+    from swarmforage.config import LEGACY_CONTROLLER_FIELDS
+
+    w, sw, cm, v, run = cfg.world, cfg.swarm, cfg.comm, cfg.vision, cfg.run
+    # the controller section as serialised (each built-in writes the legacy field set; config.py)
+    c = SimpleNamespace(**{**LEGACY_CONTROLLER_FIELDS, **cfg.to_dict()["controller"]})
     targets = np.asarray(resolve_targets(w), dtype=float)
     T = len(targets)
     return {
