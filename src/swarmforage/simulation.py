@@ -47,13 +47,20 @@ def _check_seed(seed) -> int:
     return int(seed)
 
 
+def engine_for(config: SimConfig, controller):
+    """The compiled engine of ``config``: its controller, noise form and detector model (cached per triple)."""
+    from .engine.kernel import compile_engine
+    from .models.noise import noise_form
+    from .models.vision import detector_model
+
+    return compile_engine(controller, noise_form(config.comm.noise_form), detector_model(config.vision.detector))
+
+
 class NumbaRun:
     """One prepared run of the numba backend: the engine's records, the controller's, the compiled kernel."""
 
     def __init__(self, config: SimConfig, seed: int, controller, prepared):
-        from .engine.kernel import compile_engine
         from .engine.state import build_params, initial_state
-        from .models.noise import noise_form
 
         self.config = config
         self.seed = seed
@@ -62,7 +69,7 @@ class NumbaRun:
         self.st = initial_state(config, self.pr)
         self.cp = controller.params(config, prepared)
         self.cs = controller.state(config, self.cp, self.pr.world.n, self.pr.world.T)
-        self.engine = compile_engine(controller, noise_form(config.comm.noise_form))
+        self.engine = engine_for(config, controller)
         self.entry: Callable[..., int] | None = None  # the compiled run_until overload for these records, after the first advance
 
     @property

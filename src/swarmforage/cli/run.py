@@ -230,12 +230,10 @@ def _check_writable(path: str) -> None:
 def kernel_needs_compiling(config: SimConfig) -> bool:
     """Whether this process will compile ``config``'s engine on its first step (see :func:`~swarmforage.progress.needs_compiling`)."""
     from ..controllers import get_controller
-    from ..engine.kernel import compile_engine
-    from ..models.noise import noise_form
     from ..progress import needs_compiling
+    from ..simulation import engine_for
 
-    return needs_compiling(compile_engine(get_controller(config.controller.kind),
-                                          noise_form(config.comm.noise_form)).run_until)
+    return needs_compiling(engine_for(config, get_controller(config.controller.kind)).run_until)
 
 
 class RunProgress:
