@@ -37,7 +37,7 @@ def repatt_motion(obs: np.ndarray, robot: int, step_key: np.uint64, config: SimC
         return GO_HOME
     if obs[F["found"]] > 0:
         return TARGET
-    a_m, a_d, r_m, r_d = c.effective_gains
+    a_m, a_d, r_m, r_d = (c.a_m, c.a_d, c.r_m, c.r_d) if c.kind == "repatt" else (1.0, 1.0, 1.0, 1.0)  # RW: all 1
     p_t = tumble_probability(c.base_tumble, float(obs[F["d_repulsion"]]), float(obs[F["d_attraction"]]),
                              obs[F["hears_repulsion"]] > 0, obs[F["hears_attraction"]] > 0, a_m, a_d, r_m, r_d)
     u = rng.uniform(np.uint64(rng.robot_key(step_key, robot)), rng.TUMBLE, 0)
