@@ -23,16 +23,12 @@ metric from a file (``path/to/file.py:NAME``, :func:`load_metric`) is re-importe
 
 from __future__ import annotations
 
-import hashlib
-import importlib
-import importlib.util
 import math
 import re
-import sys
-from pathlib import Path
 from typing import Any, Callable, Iterable
 
 from .config import ConfigError
+from .core.imports import load_spec
 
 __all__ = ["METRICS", "register_metric", "get_metric", "load_metric", "compute_metrics", "RESERVED"]
 
@@ -74,32 +70,12 @@ def load_metric(spec: str) -> str:
     if ":" not in spec:
         get_metric(spec)
         return spec
-    where, _, name = spec.rpartition(":")
-    if where.endswith(".py"):
-        path = Path(where).expanduser().resolve()
-        if not path.is_file():
-            raise ConfigError("metric", spec, f"no such file: {path}")
-        module_name = f"swarmforage_metrics_{path.stem}_{hashlib.sha256(str(path).encode()).hexdigest()[:12]}"
-        module = sys.modules.get(module_name)
-        if module is None:
-            file_spec = importlib.util.spec_from_file_location(module_name, path)
-            if file_spec is None or file_spec.loader is None:
-                raise ConfigError("metric", spec, f"{path} cannot be imported as a Python module")
-            module = importlib.util.module_from_spec(file_spec)
-            sys.modules[module_name] = module
-            try:
-                file_spec.loader.exec_module(module)
-            except Exception:
-                del sys.modules[module_name]
-                raise
-            import cloudpickle
+    module, name, path, new = load_spec(spec, "metric", "swarmforage_metrics")
+    where = str(path) if path is not None else spec.rpartition(":")[0]
+    if new:
+        import cloudpickle
 
-            cloudpickle.register_pickle_by_value(module)  # workers cannot import it by this name
-    else:
-        try:
-            module = importlib.import_module(where)
-        except ImportError as exc:
-            raise ConfigError("metric", spec, f"cannot import {where} ({exc})") from None
+        cloudpickle.register_pickle_by_value(module)  # workers cannot import it by this name
     fn = getattr(module, name, None)
     if not callable(fn):
         raise ConfigError("metric", spec, f"{where} has no function named {name}")

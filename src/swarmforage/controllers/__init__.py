@@ -11,14 +11,11 @@ source is remembered in ``$SWARMFORAGE_CONTROLLERS`` so that worker processes st
 
 from __future__ import annotations
 
-import hashlib
-import importlib
-import importlib.util
 import os
 import sys
-from pathlib import Path
 
 from ..config import ConfigError, controller_config_class, register_controller_config
+from ..core.imports import load_spec
 from . import random_walk, repatt, route
 from .base import Controller
 
@@ -84,32 +81,9 @@ def load_controller(spec: str) -> Controller:
     """Import ``"path/to/file.py:NAME"`` or ``"package.module:NAME"`` and register the Controller ``NAME`` found there."""
     if not isinstance(spec, str) or ":" not in spec:
         raise ConfigError("--controller", spec, "must be a name, or path/to/file.py:NAME (a Controller in that file)")
-    where, _, name = spec.rpartition(":")
-    if where.endswith(".py"):
-        path = Path(where).expanduser().resolve()
-        if not path.is_file():
-            raise ConfigError("--controller", spec, f"no such file: {path}")
-        # the same name in every process: numba's cache keys compiled closures by it
-        module_name = f"swarmforage_user_{path.stem}_{hashlib.sha256(str(path).encode()).hexdigest()[:12]}"
-        module = sys.modules.get(module_name)
-        if module is None:
-            file_spec = importlib.util.spec_from_file_location(module_name, path)
-            if file_spec is None or file_spec.loader is None:
-                raise ConfigError("--controller", spec, f"{path} cannot be imported as a Python module")
-            module = importlib.util.module_from_spec(file_spec)
-            sys.modules[module_name] = module
-            try:
-                file_spec.loader.exec_module(module)
-            except Exception:
-                del sys.modules[module_name]
-                raise
-        source = f"{path}:{name}"
-    else:
-        try:
-            module = importlib.import_module(where)
-        except ImportError as exc:
-            raise ConfigError("--controller", spec, f"cannot import {where} ({exc})") from None
-        source = spec
+    module, name, path, _ = load_spec(spec, "--controller", "swarmforage_user")
+    where = str(path) if path is not None else spec.rpartition(":")[0]
+    source = f"{path}:{name}" if path is not None else spec
     controller = getattr(module, name, None)
     if not isinstance(controller, Controller):
         raise ConfigError("--controller", spec, f"{where} has no Controller named {name}")

@@ -1,0 +1,48 @@
+"""Loading a user's object from ``"path/to/file.py:NAME"`` or ``"package.module:NAME"``.
+
+A file is imported under a module name fixed by its resolved path (the same in every process,
+which numba's cache needs for compiled closures), at most once per process.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import importlib.util
+import sys
+from pathlib import Path
+from types import ModuleType
+
+from .errors import ConfigError
+
+__all__ = ["load_spec"]
+
+
+def load_spec(spec: str, field: str, prefix: str) -> tuple[ModuleType, str, Path | None, bool]:
+    """``(module, NAME, file path or None, newly imported)`` of ``spec``; a bad spec is a :class:`ConfigError` on ``field``."""
+    if not isinstance(spec, str) or ":" not in spec:
+        raise ConfigError(field, spec, "must be path/to/file.py:NAME or package.module:NAME")
+    where, _, name = spec.rpartition(":")
+    if not where.endswith(".py"):
+        try:
+            return importlib.import_module(where), name, None, False
+        except ImportError as exc:
+            raise ConfigError(field, spec, f"cannot import {where} ({exc})") from None
+    path = Path(where).expanduser().resolve()
+    if not path.is_file():
+        raise ConfigError(field, spec, f"no such file: {path}")
+    module_name = f"{prefix}_{path.stem}_{hashlib.sha256(str(path).encode()).hexdigest()[:12]}"
+    module = sys.modules.get(module_name)
+    if module is not None:
+        return module, name, path, False
+    file_spec = importlib.util.spec_from_file_location(module_name, path)
+    if file_spec is None or file_spec.loader is None:
+        raise ConfigError(field, spec, f"{path} cannot be imported as a Python module")
+    module = importlib.util.module_from_spec(file_spec)
+    sys.modules[module_name] = module
+    try:
+        file_spec.loader.exec_module(module)
+    except Exception:
+        del sys.modules[module_name]
+        raise
+    return module, name, path, True
