@@ -306,7 +306,7 @@ class DaskExecutor(Executor):
                 return wait(list(futures), timeout=_POLL_S, return_when="FIRST_COMPLETED").done
             except TimeoutError:
                 pass
-            if self._client.scheduler_info().get("workers"):
+            if self._client.nthreads():  # asks the scheduler now (scheduler_info() is a cached copy)
                 if alone_since is not None:
                     self._notify("swarmforage: a Dask worker connected; continuing")
                 alone_since = None
