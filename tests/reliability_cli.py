@@ -51,3 +51,16 @@ def assert_unchanged(before: dict[str, bytes], folder: Path) -> None:
         assert after[name] == data, f"{name} was changed"
     leftovers = [n for n in after if ".tmp" in n]
     assert not leftovers, f"temporary files left: {leftovers}"
+
+
+#: A user sweep long enough that it is still busy when a signal or a fault comes (each run ~0.05 s).
+LONG_EXPERIMENT = """
+[experiment]
+name = "long"
+reps = 20000
+[base]
+swarm = { n_robots = 8 }
+run = { max_time = 300.0 }
+[axes]
+algorithm = ["rw"]
+"""

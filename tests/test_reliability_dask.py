@@ -23,7 +23,7 @@ import pytest
 from swarmforage.config import ConfigError
 from swarmforage.executors import parse_scheduler_address, probe_scheduler
 
-from .reliability_cli import COMMAND, assert_failed_cleanly, run_cli
+from .reliability_cli import COMMAND, LONG_EXPERIMENT, assert_failed_cleanly, run_cli
 
 DASK = Path(sys.executable).with_name("dask")
 pytestmark = pytest.mark.skipif(not DASK.exists() and not shutil.which("dask"), reason="the dask command is not installed")
@@ -101,16 +101,6 @@ def test_the_cli_fails_in_one_line_on_random_bytes(tmp_path):
 
 
 # --------------------------------------------------------------------------- a real cluster
-LONG_EXPERIMENT = """
-[experiment]
-name = "long"
-reps = 20000
-[base]
-swarm = { n_robots = 8 }
-run = { max_time = 300.0 }
-[axes]
-algorithm = ["rw"]
-"""
 
 
 def _spawn(args, log: Path) -> subprocess.Popen:

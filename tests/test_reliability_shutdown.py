@@ -15,19 +15,8 @@ import time
 
 import pytest
 
-from .reliability_cli import COMMAND
+from .reliability_cli import COMMAND, LONG_EXPERIMENT
 
-#: Enough runs that the sweep is still busy when the signal comes (each takes ~0.05 s).
-LONG_EXPERIMENT = """
-[experiment]
-name = "long"
-reps = 20000
-[base]
-swarm = { n_robots = 8 }
-run = { max_time = 300.0 }
-[axes]
-algorithm = ["rw"]
-"""
 
 
 def _children(pid: int) -> list[int]:
