@@ -168,8 +168,6 @@ def _clean_stop(tmp_path, sweep, says: str) -> None:
     return err
 
 
-@pytest.mark.xfail(strict=False, reason="known flaky: in about one run of four the sweep has not noticed the "
-                   "killed worker within 120 s (distributed keeps the lost task pending); open in issue 14")
 def test_losing_the_last_worker_waits_then_stops_with_the_stored_runs(tmp_path):
     procs: list = []
     try:

@@ -212,7 +212,7 @@ class LocalExecutor(Executor):
         if self._pool is None:
             self.start()
         return _windowed(lambda items: self._pool.submit(run_chunk, run, list(items)), chunks, 2 * self.workers,
-                         lambda fs: cf.wait(fs, return_when=cf.FIRST_COMPLETED)[0])
+                         lambda fs: {f: f.result() for f in cf.wait(fs, return_when=cf.FIRST_COMPLETED)[0]})
 
     def close(self) -> None:
         pool, self._pool = self._pool, None
@@ -270,6 +270,11 @@ class DaskExecutor(Executor):
             self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
                                          dashboard_address=None, env=dict(WORKER_ENV), silence_logs=logging.ERROR)
             self._client = Client(self._cluster)
+        # a result fetch abandoned after its time-out (see _wait_some) leaves a task in the client's
+        # event loop that ends in AllExit when the client closes; that is expected, not an error
+        loop = getattr(self._client.loop, "asyncio_loop", None)
+        if loop is not None:
+            loop.set_exception_handler(_ignore_abandoned_fetches)
         # workers started here (a local cluster) die with this process; a remote cluster's with their nanny
         self._client.run(_prepare_worker, warm, self._cluster is not None)
         self.workers = max(1, sum(self._client.nthreads().values()))
@@ -293,19 +298,29 @@ class DaskExecutor(Executor):
             where = self.scheduler or "the local cluster"
             raise ExecutorError(f"lost the Dask scheduler at {where} ({type(exc).__name__})") from None
 
-    def _wait_some(self, futures) -> set:
-        """The futures done so far, waiting in short slices; with no worker connected, say so
-        once and raise :class:`ExecutorError` after ``worker_timeout`` seconds without one."""
+    def _wait_some(self, futures) -> dict:
+        """The chunks finished so far, ``{future: outcomes}``, waiting in short slices; with no
+        worker connected, say so once and raise :class:`ExecutorError` after ``worker_timeout``
+        seconds without one.
+
+        A result is gathered with the same short time-out: a chunk can finish and then lose its
+        result with its worker before it is fetched, and the scheduler puts it back in the queue —
+        a plain ``result()`` would then wait for good while no worker is left to recompute it.
+        """
         import time
 
         from distributed import wait
 
         alone_since = None
         while True:
+            finished: dict = {}
             try:
-                return wait(list(futures), timeout=_POLL_S, return_when="FIRST_COMPLETED").done
+                for fut in wait(list(futures), timeout=_POLL_S, return_when="FIRST_COMPLETED").done:
+                    finished[fut] = fut.result(timeout=_POLL_S)
             except TimeoutError:
                 pass
+            if finished:
+                return finished
             if self._client.nthreads():  # asks the scheduler now (scheduler_info() is a cached copy)
                 if alone_since is not None:
                     self._notify("swarmforage: a Dask worker connected; continuing")
@@ -349,6 +364,14 @@ def _quiet_loggers(prefix: str) -> dict[str, int]:
     for n in names:
         logging.getLogger(n).setLevel(logging.CRITICAL)
     return previous
+
+
+def _ignore_abandoned_fetches(loop, context: dict) -> None:
+    """asyncio exception handler: drop ``distributed``'s AllExit from abandoned fetches; report the rest as usual."""
+    from distributed.client import AllExit
+
+    if not isinstance(context.get("exception"), AllExit):
+        loop.default_exception_handler(context)
 
 
 def _to_stderr(message: str) -> None:
@@ -424,7 +447,10 @@ def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT_S) -> None:
 
 
 def _windowed(submit, chunks: Iterable[Sequence[RunItem]], window: int, wait_some) -> Iterator[list[Outcome]]:
-    """Keep at most ``window`` chunks in flight; yield each chunk's outcomes as it finishes."""
+    """Keep at most ``window`` chunks in flight; yield each chunk's outcomes as it finishes.
+
+    ``wait_some(pending)`` blocks until some chunks have finished and returns their
+    ``{future: outcomes}``."""
     pending: set[Any] = set()  # the futures in flight
     source = iter(chunks)
     exhausted = False
@@ -438,9 +464,9 @@ def _windowed(submit, chunks: Iterable[Sequence[RunItem]], window: int, wait_som
                 pending.add(submit(items))
             if not pending:
                 return
-            for fut in wait_some(pending):
+            for fut, outcomes in wait_some(pending).items():
                 pending.discard(fut)
-                yield fut.result()
+                yield outcomes
     finally:
         for fut in pending:
             fut.cancel()
