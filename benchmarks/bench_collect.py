@@ -8,10 +8,10 @@ to its stopping rule (or ``--max-time``). Paired runs on the same seed — plain
 loaded). Times are CPU seconds of the process (``time.process_time``), so other processes on a
 shared machine disturb them less than wall time. Per pair the overhead is ``(t_collect − t_plain) / t_plain``; the script prints each
 pair, the median and the mean with its 95 % t-interval over pairs, the per-sample cost in µs
-and checks the pairs gave identical results. A third arm, ``Collect(every, reporters=())``,
-stops the kernel at the same steps but samples nothing: it splits the overhead into the cost
-of the stops (one kernel call per sample) and the cost of the reporters. Target: overhead <= 10 %. Prints figures; asserts
-nothing about speed.
+and checks the pairs gave identical results. The built-in reporters are sampled inside the
+kernel (``collect.sampling_loop``). A third arm adds one Python reporter (``extra={"clock":
+lambda sim: sim.time}``), which makes the run return to Python at every sample: the cost of a
+user's reporter. Target: overhead <= 10 % (built-ins). Prints figures; asserts nothing about speed.
 """
 
 from __future__ import annotations
@@ -39,18 +39,18 @@ def main() -> None:
     args = ap.parse_args()
     config = SimConfig() if args.max_time is None else SimConfig().replace(run={"max_time": args.max_time})
     timed(config.replace(run={"max_time": 5.0}), 0, args.every)  # warm-up: load the compiled kernel
-    ratios, per_sample, stop_ratios = [], [], []
-    stops = Collect(every=args.every, reporters=())
+    ratios, per_sample, python_ratios = [], [], []
+    python = Collect(every=args.every, extra={"clock": lambda sim: sim.time})
     for i in range(args.pairs):
         seed = 1000 + i
-        arms = {"plain": None, "collect": args.every, "stops": stops}
-        order = ("plain", "collect", "stops") if i % 2 == 0 else ("stops", "collect", "plain")
+        arms = {"plain": None, "collect": args.every, "python": python}
+        order = ("plain", "collect", "python") if i % 2 == 0 else ("python", "collect", "plain")
         times, results = {}, {}
         for arm in order:
             times[arm], results[arm] = timed(config, seed, arms[arm])
         plain, coll = times["plain"], times["collect"]
-        stop_ratios.append((times["stops"] - plain) / plain)
-        same = results["plain"].to_json() == results["collect"].to_json() == results["stops"].to_json()
+        python_ratios.append((times["python"] - plain) / plain)
+        same = results["plain"].to_json() == results["collect"].to_json() == results["python"].to_json()
         samples = results["collect"].collected["step"].nunique()
         ratios.append((coll - plain) / plain)
         per_sample.append((coll - plain) / samples * 1e6)
@@ -67,7 +67,8 @@ def main() -> None:
     print(f"collection every {args.every} steps, built-in reporters, {config.world.name}, {config.swarm.n_robots} robots:")
     print(f"  overhead median {100 * statistics.median(ratios):+.1f} %, mean {100 * mean:+.1f} %{ci} over "
           f"{len(ratios)} pairs; {statistics.median(per_sample):.0f} µs per sample (target <= 10 %)")
-    print(f"  of which stopping the kernel every {args.every} steps alone: median {100 * statistics.median(stop_ratios):+.1f} %")
+    print(f"  with one Python reporter added (a return to Python at every sample): median "
+          f"{100 * statistics.median(python_ratios):+.1f} %")
 
 
 if __name__ == "__main__":

@@ -1,7 +1,8 @@
 """How long the whole study takes: full-size wall time of every experiment (prints figures, asserts nothing).
 
     .venv/bin/python benchmarks/bench_study_time.py [--experiments foraging,queue,...] [--workers 2]
-                                                    [--gains-share 0.10] [--profile paper] [--ledger PATH]
+                                                    [--gains-share 0.10] [--share NAME=SHARE,...]
+                                                    [--profile paper] [--ledger PATH]
 
 For each experiment (default: all but ``robustness``, which reuses the foraging runs and is
 timed as its table only) it runs the full grid — the study's 30 repetitions — through the
@@ -12,7 +13,9 @@ same sweep as ``swarmforage experiment`` into one ledger, and prints
 The gain search (540,000 runs, hours on two cores) is projected: a random sample of
 ``--gains-share`` (default 10 %) of its runs, drawn evenly over the grid (every
 ``1/share``-th run spec in a seeded shuffle, so worlds, gains and comms are all represented),
-is run and timed, and the full wall time is ``sample time / share``. Runs already in
+is run and timed, and the full wall time is ``sample time / share``. ``--share`` projects any
+other experiment the same way (e.g. ``--share vision-foraging=0.02``, for a session that cannot
+give its 211,680 runs the hours they take); such rows say "projected". Runs already in
 ``--ledger`` are not rerun (resume after an interruption), and their time is not counted,
 so use a fresh ledger for figures you report.
 
@@ -56,6 +59,7 @@ def main(argv=None) -> None:
     ap.add_argument("--experiments", default=",".join(DEFAULT))
     ap.add_argument("--workers", type=int, default=os.cpu_count())
     ap.add_argument("--gains-share", type=float, default=0.10)
+    ap.add_argument("--share", default="", help="NAME=SHARE,...: project these experiments from a sample too")
     ap.add_argument("--profile", default="paper", choices=("paper", "original"))
     ap.add_argument("--ledger", type=Path, default=Path("study_time.sqlite"))
     args = ap.parse_args(argv)
@@ -68,14 +72,19 @@ def main(argv=None) -> None:
 
     print(f"full-size study on {os.cpu_count()} cores, {args.workers} workers, profile {args.profile}; "
           f"ledger {args.ledger}")
-    print(f"{'experiment':<18}{'runs':>9}{'wall time':>12}{'runs/s':>9}  note")
+    print(f"{'experiment':<18}{'runs':>9}{'wall time':>14}{'runs/s':>9}  note")
+    shares = {"gains": args.gains_share}
+    for item in filter(None, (x.strip() for x in args.share.split(","))):
+        key, _, value = item.partition("=")
+        shares[key.strip()] = float(value)
     total = 0.0
     for name in [n.strip() for n in args.experiments.split(",") if n.strip()]:
         experiment = get(name)
         options = GridOptions(profile=args.profile)
         note = ""
-        if name == "gains":
-            experiment = _Sample(experiment, args.gains_share)
+        share = shares.get(name, 1.0)
+        if share < 1.0:
+            experiment = _Sample(experiment, share)
         with open_store(args.ledger) as st:
             t0 = time.monotonic()
             report = run_sweep(experiment, st, make_executor("local", args.workers), options)
@@ -84,13 +93,13 @@ def main(argv=None) -> None:
             sys.exit(130)
         runs = report.added
         rate = runs / took if took > 0 else float("nan")
-        if name == "gains":
-            full = len(get("gains").specs(options))
-            note = f"sample of {report.total} runs ({args.gains_share:.0%}); projected for all {full}"
-            took, runs = took / args.gains_share, full
+        if share < 1.0:
+            full = len(get(name).specs(options))
+            note = f"sample of {report.total} runs ({share:.0%}); projected for all {full}"
+            took, runs = took / share, full
         total += took
-        print(f"{name:<18}{runs:>9}{took / 3600:>10.2f} h{rate:>9.2f}  {note}", flush=True)
-    print(f"{'total':<18}{'':>9}{total / 3600:>10.2f} h")
+        print(f"{name:<18}{runs:>9}{took / 60:>10.1f} min{rate:>9.2f}  {note}", flush=True)
+    print(f"{'total':<18}{'':>9}{total / 60:>10.1f} min ({total / 3600:.2f} h)")
 
 
 if __name__ == "__main__":

@@ -151,3 +151,52 @@ def test_encoded_columns_round_trip_exactly():
     back = frame_from_columns(decode_collected(encode_collected(cols)))
     assert back.equals(r.collected)
     assert tuple(BUILTIN) == ("picked", "delivered", "robots", "broadcasting", "intensity", "area")
+
+
+def _collected_both_ways(config, seed, spec, chunks=None):
+    """The collected frame with the built-ins sampled inside the kernel, and by the Python loop
+    that returns from the kernel at every sample (the reference)."""
+    from swarmforage.collect import Collector
+
+    frames = []
+    for in_kernel in (True, False):
+        sim = Simulation(config, seed)
+        sim._collector = Collector(spec, sim, in_kernel=in_kernel)
+        assert sim._collector.in_kernel is in_kernel
+        sim._collector.sample(sim)
+        for steps in (chunks or [10 ** 9]):
+            sim.advance(steps)
+        while not sim.done:
+            sim.advance(10 ** 9)
+        frames.append(sim.collected)
+    return frames
+
+
+@pytest.mark.parametrize("config, spec, chunks", [
+    (SMALL, Collect(40), None),
+    (SMALL, Collect(7), [1, 2, 30, 7, 100]),  # odd step-API calls across sample boundaries
+    (SMALL.replace(controller={"kind": "rw"}), Collect(3, reporters=("area", "picked")), None),
+    (SimConfig.from_profile("original", world={"name": "Uniform50m"}, swarm={"n_robots": 6},
+                            run={"max_time": 60.0}), Collect(40, reporters=("intensity", "robots")), [399, 1]),
+    (SimConfig().replace(run={"max_time": 60.0}, vision={"p_s2s": 0.9, "p_u2s": 0.3}), Collect(1), None),  # every step
+])
+def test_kernel_sampling_equals_the_python_reference(config, spec, chunks, monkeypatch):
+    import swarmforage.collect as collect_module
+
+    monkeypatch.setattr(collect_module, "_BUFFER_ROWS", 5)  # many buffer refills per run
+    fast, slow = _collected_both_ways(config, 5, spec, chunks)
+    assert len(fast) > 0
+    assert fast.equals(slow), (fast.compare(slow) if fast.shape == slow.shape else (fast.shape, slow.shape))
+
+
+def test_a_python_reporter_makes_the_run_sample_from_python_with_the_same_builtin_values():
+    spec = Collect(40, extra={"clock": lambda sim: sim.time})
+    sim = Simulation(SMALL, 2, collect=spec)
+    assert not sim._collector.in_kernel
+    mixed = simulate(SMALL, 2, collect=spec).collected
+    builtins = simulate(SMALL, 2, collect=40).collected
+    kept = mixed[mixed.reporter != "clock"].reset_index(drop=True)
+    kept["reporter"] = kept["reporter"].cat.remove_unused_categories()
+    assert kept.equals(builtins)
+    clock = mixed[mixed.reporter == "clock"]
+    assert np.array_equal(clock["value"].to_numpy(), clock["time"].to_numpy())

@@ -93,3 +93,25 @@ def test_workers_exit_when_the_coordinator_is_killed(tmp_path):
     assert not any(_alive(p) for p in workers), [p for p in workers if _alive(p)]
     proc.stdout.close()
     proc.stderr.close()
+
+
+STUCK_THREAD_CONTROLLER = '''
+import threading
+from swarmforage.controllers import get_controller
+
+# a helper thread that never ends (what a process pool's manager thread does when it is stuck)
+threading.Thread(target=threading.Event().wait, name="stuck", daemon=False).start()
+NAME = get_controller("rw")
+'''
+
+
+def test_the_command_exits_even_when_a_helper_thread_is_stuck(tmp_path):
+    from swarmforage.cli import EXIT_GRACE_S
+
+    (tmp_path / "stuck.py").write_text(STUCK_THREAD_CONTROLLER)
+    t0 = time.monotonic()
+    proc = subprocess.run([*COMMAND, "run", "--controller", "stuck.py:NAME", "--set", "run.max_time=1", "--json"],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=60 + EXIT_GRACE_S)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith("{") and proc.stdout.rstrip().endswith("}")  # the whole result was written
+    assert time.monotonic() - t0 < 45 + EXIT_GRACE_S

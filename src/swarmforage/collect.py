@@ -85,18 +85,17 @@ def _plain(fn: Callable[[Any], Any]) -> _Plain:
     return _Plain(fn)
 
 
-def _picked(sim) -> int:
-    return sim.picked_count
-
-
-def _delivered(sim) -> int:
-    return sim.delivered_count
-
-
 _SNAPSHOT_KERNEL = None
 _NS, _NB = len(STATE_NAMES), len(SIGNAL_NAMES)
-#: Layout of the built-ins' snapshot vector: robots per state, broadcasting per signal, mean intensity per signal, area.
-_ROBOTS, _BCAST, _INTENSITY, _AREA = 0, _NS, _NS + _NB, _NS + 2 * _NB
+#: Layout of one sample row of the built-ins: step, picked, delivered, robots per state,
+#: broadcasting per signal, mean intensity per signal, cells visited so far.
+_STEP, _PICKED, _DELIVERED = 0, 1, 2
+_ROBOTS = 3
+_BCAST, _INTENSITY = _ROBOTS + _NS, _ROBOTS + _NS + _NB
+_AREA = _INTENSITY + _NB
+_WIDTH = _AREA + 1
+#: Rows of the sample buffer the kernel fills before it returns to Python.
+_BUFFER_ROWS = 1024
 
 
 def _snapshot_kernel():
@@ -106,32 +105,81 @@ def _snapshot_kernel():
         from .core.jit import kernel_jit
 
         @kernel_jit
-        def snapshot(mode, bcast, intensity, pos, half, cell, cells, visited, out):
-            """mode, bcast: (n,); intensity, pos: (n, 2); visited: (cells², ) bool; out: (_AREA + 1,) float64.
+        def snapshot(mode, bcast, curr, xy, half, cell, cells, visited, acc, out, r):
+            """Row ``r`` of ``out`` (rows × _WIDTH, float64) from the swarm's arrays, as the engine holds them.
 
-            out[_ROBOTS + s] = #{i: mode_i = s}; out[_BCAST + g] = #{i: bcast_i = g + 1};
-            out[_INTENSITY + g] = (1/n) Σ_i I_{i,g} (summed in robot order); out[_AREA] += cells newly visited.
+            mode, bcast: (n,); curr, xy: (2, n) (filtered intensity per signal, position in m);
+            visited: (cells², ) bool; acc: (1,) cells visited so far (updated).
+
+            out[r, _ROBOTS + s] = #{i: mode_i = s}; out[r, _BCAST + g] = #{i: bcast_i = g + 1};
+            out[r, _INTENSITY + g] = (1/n) Σ_i I_{g,i} (summed in robot order);
+            out[r, _AREA] = acc[0] += cells newly visited.
             """
-            for j in range(_AREA):
-                out[j] = 0.0
+            for j in range(_ROBOTS, _AREA):
+                out[r, j] = 0.0
             n = mode.shape[0]
             for i in range(n):
-                out[_ROBOTS + mode[i]] += 1.0
+                out[r, _ROBOTS + mode[i]] += 1.0
                 if bcast[i] > 0:
-                    out[_BCAST + bcast[i] - 1] += 1.0
+                    out[r, _BCAST + bcast[i] - 1] += 1.0
                 for g in range(_NB):
-                    out[_INTENSITY + g] += intensity[i, g]
+                    out[r, _INTENSITY + g] += curr[g, i]
                 # arena coordinates are centred, [-half, half]; a centre on the far edge belongs to the last cell
-                a = min(max(int((pos[i, 0] + half) / cell), 0), cells - 1)
-                b = min(max(int((pos[i, 1] + half) / cell), 0), cells - 1)
+                a = min(max(int((xy[0, i] + half) / cell), 0), cells - 1)
+                b = min(max(int((xy[1, i] + half) / cell), 0), cells - 1)
                 if not visited[a * cells + b]:
                     visited[a * cells + b] = True
-                    out[_AREA] += 1.0
+                    acc[0] += 1.0
             for g in range(_NB):
-                out[_INTENSITY + g] /= max(n, 1)
+                out[r, _INTENSITY + g] /= max(n, 1)
+            out[r, _AREA] = acc[0]
 
         _SNAPSHOT_KERNEL = snapshot
     return _SNAPSHOT_KERNEL
+
+
+_SAMPLING_LOOPS: dict[str, Callable[..., int]] = {}
+
+
+def sampling_loop(run_until) -> Callable[..., int]:
+    """The engine's run loop ``run_until`` with the built-in reporters sampled inside the kernel.
+
+    ``loop(st, pr, cs, cp, step_limit, every, half, cell, cells, visited, acc, rows)`` steps
+    like ``run_until`` and, at every step that is a multiple of ``every`` and at the step the run
+    stops, writes one row of ``rows`` (:data:`_WIDTH` columns) — the same row
+    :class:`_BuiltinSnapshot` computes from Python. It returns the rows filled; it returns
+    early when ``rows`` is full. One loop is compiled per engine (numba, cached on disk).
+    """
+    key = run_until.py_func.__qualname__
+    loop = _SAMPLING_LOOPS.get(key)
+    if loop is None:
+        from .core.jit import kernel_jit
+        from .engine.state import DELIVERED, PICKED, STEP
+
+        snapshot = _snapshot_kernel()
+
+        def run_sampling(st, pr, cs, cp, step_limit, every, half, cell, cells, visited, acc, rows):
+            counters = st.tallies.counters
+            max_steps = pr.world.max_steps
+            stop_count = pr.world.stop_count
+            sw = st.swarm
+            se = st.senses
+            r = 0
+            k = counters[STEP]
+            while k < step_limit and counters[PICKED] < stop_count and r < rows.shape[0]:
+                k = run_until(st, pr, cs, cp, min(step_limit, (k // every + 1) * every))
+                if k % every == 0 or k >= max_steps or counters[PICKED] >= stop_count:
+                    rows[r, _STEP] = k
+                    rows[r, _PICKED] = counters[PICKED]
+                    rows[r, _DELIVERED] = counters[DELIVERED]
+                    snapshot(sw.mode, se.bcast, se.curr, sw.xy, half, cell, cells, visited, acc, rows, r)
+                    r += 1
+            return r
+
+        # one cache index per engine, like the engine's own functions (engine.kernel)
+        run_sampling.__qualname__ = key.rsplit(".", 1)[0] + ".run_sampling"
+        loop = _SAMPLING_LOOPS[key] = kernel_jit(run_sampling, label=f"run_sampling[{key}]")
+    return loop
 
 
 class _BuiltinSnapshot:
@@ -141,54 +189,53 @@ class _BuiltinSnapshot:
         self.side = float(sim.config.world.arena_side)
         self.cells = max(1, math.ceil(self.side / AREA_CELL_M))
         self.visited = np.zeros(self.cells * self.cells, dtype=np.bool_)
-        self.out = np.zeros(_AREA + 1)
+        self.acc = np.zeros(1)
+        self.out = np.zeros((1, _WIDTH))
         self.step = -1
         self.kernel = _snapshot_kernel()
 
+    def kernel_args(self) -> tuple:
+        """The arguments after ``every`` of :func:`sampling_loop`'s loop, but ``rows``."""
+        return (self.side / 2.0, AREA_CELL_M, self.cells, self.visited, self.acc)
+
     def at(self, sim) -> np.ndarray:
+        """The sample row (:data:`_WIDTH`) of the current step, computed once per step."""
         k = sim.step_count
         if k != self.step:
             self.step = k
-            self.kernel(sim.modes, sim.broadcasts, sim.intensities, sim.positions, self.side / 2.0, AREA_CELL_M,
-                        self.cells, self.visited, self.out)
-        return self.out
+            out = self.out
+            out[0, _STEP], out[0, _PICKED], out[0, _DELIVERED] = k, sim.picked_count, sim.delivered_count
+            self.kernel(sim.modes, sim.broadcasts, sim.intensities.T, sim.positions.T, *self.kernel_args(), out, 0)
+        return self.out[0]
 
 
 _SNAPSHOTS: "weakref.WeakKeyDictionary[Any, _BuiltinSnapshot]" = weakref.WeakKeyDictionary()
 
 
-class _Builtin:
-    """The factory of a built-in reporter: it reads ``read(values, snapshot)`` from the run's shared snapshot."""
+def _snapshot_of(sim) -> _BuiltinSnapshot:
+    snap = _SNAPSHOTS.get(sim)
+    if snap is None:
+        snap = _SNAPSHOTS[sim] = _BuiltinSnapshot(sim)
+    return snap
 
-    def __init__(self, read: Callable[[np.ndarray, Any], Any]) -> None:
-        self.read = read
+
+class _Builtin:
+    """The factory of a built-in reporter: it reads columns ``start:stop`` of the run's sample row.
+
+    ``parts`` names the columns (a ``{part: value}`` reporter) or is ``None`` (one number);
+    ``per_cell`` divides by the number of arena cells (``area``).
+    """
+
+    def __init__(self, start: int, stop: int, parts: tuple[str, ...] | None = None, per_cell: bool = False) -> None:
+        self.start, self.stop, self.parts, self.per_cell = start, stop, parts, per_cell
 
     def __call__(self, sim) -> Callable[[Any], Any]:
-        snap = _SNAPSHOTS.get(sim)
-        if snap is None:
-            snap = _SNAPSHOTS[sim] = _BuiltinSnapshot(sim)
-        read = self.read
-        return lambda s: read(snap.at(s), snap)
-
-
-def _builtin(read: Callable[[np.ndarray, Any], Any]) -> _Builtin:
-    return _Builtin(read)
-
-
-def _robots(out, snap) -> dict[str, float]:
-    return dict(zip(STATE_NAMES, out[_ROBOTS:_ROBOTS + _NS].tolist()))
-
-
-def _broadcasting(out, snap) -> dict[str, float]:
-    return dict(zip(SIGNAL_NAMES, out[_BCAST:_BCAST + _NB].tolist()))
-
-
-def _intensity(out, snap) -> dict[str, float]:
-    return dict(zip(SIGNAL_NAMES, out[_INTENSITY:_INTENSITY + _NB].tolist()))
-
-
-def _area(out, snap) -> float:
-    return float(out[_AREA]) / snap.visited.size
+        snap = _snapshot_of(sim)
+        if self.parts is not None:
+            start, stop, parts = self.start, self.stop, self.parts
+            return lambda s: dict(zip(parts, snap.at(s)[start:stop].tolist()))
+        column, size = self.start, (snap.visited.size if self.per_cell else 1)
+        return lambda s: float(snap.at(s)[column]) / size
 
 
 #: The built-in reporters, in the order they are reported.
@@ -196,12 +243,12 @@ BUILTIN: tuple[str, ...] = ("picked", "delivered", "robots", "broadcasting", "in
 
 #: Every registered reporter by name (the built-ins use the same door as a user's).
 REPORTERS: dict[str, ReporterFactory] = {
-    "picked": ReporterFactory("picked", _plain(_picked)),
-    "delivered": ReporterFactory("delivered", _plain(_delivered)),
-    "robots": ReporterFactory("robots", _builtin(_robots)),
-    "broadcasting": ReporterFactory("broadcasting", _builtin(_broadcasting)),
-    "intensity": ReporterFactory("intensity", _builtin(_intensity)),
-    "area": ReporterFactory("area", _builtin(_area)),
+    "picked": ReporterFactory("picked", _Builtin(_PICKED, _PICKED + 1)),
+    "delivered": ReporterFactory("delivered", _Builtin(_DELIVERED, _DELIVERED + 1)),
+    "robots": ReporterFactory("robots", _Builtin(_ROBOTS, _ROBOTS + _NS, STATE_NAMES)),
+    "broadcasting": ReporterFactory("broadcasting", _Builtin(_BCAST, _BCAST + _NB, SIGNAL_NAMES)),
+    "intensity": ReporterFactory("intensity", _Builtin(_INTENSITY, _INTENSITY + _NB, SIGNAL_NAMES)),
+    "area": ReporterFactory("area", _Builtin(_AREA, _AREA + 1, per_cell=True)),
 }
 
 
@@ -276,13 +323,20 @@ def as_collect(value: Any) -> Collect | None:
 
 
 class Collector:
-    """Samples the reporters of one run; :meth:`frame` gives the long-format DataFrame."""
+    """Samples the reporters of one run; :meth:`frame` gives the long-format DataFrame.
 
-    def __init__(self, spec: Collect, sim) -> None:
+    When every reporter is a built-in, the samples are rows of the one snapshot kernel, and the
+    engine can take them itself between steps (:func:`sampling_loop`, :meth:`kernel_rows` /
+    :meth:`take_rows`) instead of returning to Python at each sample; the rows — and the
+    DataFrame — are the same either way (tests/test_collect.py).
+    """
+
+    def __init__(self, spec: Collect, sim, *, in_kernel: bool = True) -> None:
         self.spec = spec
         self.every = spec.every
         self.dt = float(sim.config.run.dt)
-        self._reporters = [(f.name, f.make(sim)) for f in spec.factories()]
+        factories = spec.factories()
+        self._reporters = [(f.name, f.make(sim)) for f in factories]
         self.steps: list[int] = []
         self.names: list[str] = []
         self._index: dict[str, int] = {}
@@ -291,6 +345,47 @@ class Collector:
         self.robot: list[int] = []
         self.value: list[float] = []
         self.last_step = -1
+        self.snapshot: _BuiltinSnapshot | None = None
+        builtins = [f.make for f in factories if isinstance(f.make, _Builtin)]
+        if in_kernel and len(builtins) == len(factories):
+            self.snapshot = _snapshot_of(sim)
+            self._row_layout(builtins, [f.name for f in factories])
+
+    @property
+    def in_kernel(self) -> bool:
+        """Whether every reporter is a built-in, so the engine may fill the samples itself."""
+        return self.snapshot is not None
+
+    def _row_layout(self, builtins: list[_Builtin], names: list[str]) -> None:
+        """Columns of a sample row each reported value comes from, its reporter code and divisor."""
+        cols, codes, div = [], [], []
+        cells = float(self.snapshot.visited.size) if self.snapshot is not None else 1.0
+        for b, name in zip(builtins, names):
+            for j in range(b.start, b.stop):
+                cols.append(j)
+                codes.append(self._code(name if b.parts is None else f"{name}.{b.parts[j - b.start]}"))
+                div.append(cells if b.per_cell else 1.0)
+        self._cols = np.array(cols, dtype=np.int64)
+        self._codes, self._div = np.array(codes, dtype=np.int64), np.array(div, dtype=np.float64)
+        self._rows = np.zeros((0, _WIDTH))
+
+    def kernel_rows(self, max_steps: int) -> np.ndarray:
+        """The buffer :func:`sampling_loop` fills (enough rows for a run of ``max_steps``, at most :data:`_BUFFER_ROWS`)."""
+        if self._rows.shape[0] == 0:
+            self._rows = np.zeros((min(_BUFFER_ROWS, max_steps // self.every + 2), _WIDTH))
+        return self._rows
+
+    def take_rows(self, rows: np.ndarray) -> None:
+        """Record sample rows (:data:`_WIDTH` columns, from the kernel or :meth:`sample`), in step order."""
+        r = rows.shape[0]
+        if r == 0:
+            return
+        m = self._cols.shape[0]
+        self.steps.extend(np.repeat(rows[:, _STEP].astype(np.int64), m).tolist())
+        self.reporter.extend(np.tile(self._codes, r).tolist())
+        self.robot.extend([-1] * (r * m))
+        self.value.extend((rows[:, self._cols] / self._div).ravel().tolist())
+        self.last_step = int(rows[r - 1, _STEP])
 
     def _code(self, name: str) -> int:
         code = self._index.get(name)
@@ -303,6 +398,9 @@ class Collector:
         """Record every reporter's value now (once per step)."""
         k = sim.step_count
         if k == self.last_step:
+            return
+        if self.snapshot is not None:
+            self.take_rows(self.snapshot.at(sim)[None, :])
             return
         self.last_step = k
         steps, rep, rob, val = self.steps, self.reporter, self.robot, self.value

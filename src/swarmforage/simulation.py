@@ -114,6 +114,20 @@ class NumbaBackend:
             return int(k)
         return int(run.entry(*args))
 
+    def advance_collecting(self, run: NumbaRun, step_limit: int, collector) -> int:
+        """:meth:`advance` with ``collector``'s built-in reporters sampled inside the kernel
+        (:func:`swarmforage.collect.sampling_loop`): one call per buffer of samples instead of one per sample."""
+        from .collect import sampling_loop
+
+        loop = sampling_loop(run.engine.run_until)
+        snap = collector.snapshot
+        rows = collector.kernel_rows(run.pr.world.max_steps)
+        while True:
+            r = loop(run.st, run.pr, run.cs, run.cp, step_limit, collector.every, *snap.kernel_args(), rows)
+            collector.take_rows(rows[:r])
+            if r < rows.shape[0]:
+                return run.step_count
+
     def sense(self, run: NumbaRun) -> None:
         """The first half of the next step (vision, broadcasts, hearing); :meth:`act` finishes it."""
         run.engine.sense(run.st, run.pr, run.cs, run.cp)
@@ -248,6 +262,9 @@ class Simulation:
         c = self._collector
         if c is None:
             self.backend.advance(self._run, limit)
+            return
+        if c.in_kernel and hasattr(self.backend, "advance_collecting"):  # built-ins only: sampled by the kernel
+            self.backend.advance_collecting(self._run, limit, c)
             return
         k = self.step_count
         while k < limit and not self.done:

@@ -109,6 +109,43 @@ def _quiet_broken_pipe() -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The ``swarmforage`` command: runs ``argv`` (default ``sys.argv[1:]``), returns the exit code."""
+    code = _main(argv)
+    if argv is None:
+        _leave_no_thread_behind(code)
+    return code
+
+
+#: Seconds the command waits at its end for a helper thread still running (a process pool's).
+EXIT_GRACE_S = 5.0
+
+
+def _leave_no_thread_behind(code: int) -> None:
+    """Exit now with ``code`` if a non-daemon thread is still alive ``EXIT_GRACE_S`` s after the command ended.
+
+    Every executor is closed before this point, so a thread left is stuck: a process pool's
+    manager thread can stay blocked reading from a worker the pool stopped (seen in the test
+    suite after a Ctrl-C of a two-worker sweep whose workers were still compiling), and
+    Python's exit would wait for it for good. Whatever was to be stored is stored; the process leaves.
+    """
+    import threading
+    import time
+
+    deadline = time.monotonic() + EXIT_GRACE_S
+    for thread in threading.enumerate():
+        if thread is threading.main_thread() or thread.daemon:
+            continue
+        thread.join(timeout=max(0.0, deadline - time.monotonic()))
+        if thread.is_alive():
+            for stream in (sys.stdout, sys.stderr):
+                try:
+                    stream.flush()
+                except (OSError, ValueError):
+                    pass
+            os._exit(code)
+
+
+def _main(argv: list[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(_join_negative_values(list(sys.argv[1:] if argv is None else argv)))
     name = getattr(args, "command", "swarmforage")
