@@ -2,7 +2,7 @@
 
     .venv/bin/python benchmarks/bench_study_time.py [--experiments foraging,queue,...] [--workers 2]
                                                     [--gains-share 0.10] [--share NAME=SHARE,...]
-                                                    [--profile paper] [--ledger PATH]
+                                                    [--profile paper] [--ledger PATH] [--record [PATH]]
 
 For each experiment (default: all but ``robustness``, which reuses the foraging runs and is
 timed as its table only) it runs the full grid — the study's 30 repetitions — through the
@@ -19,6 +19,10 @@ give its 211,680 runs the hours they take); such rows say "projected". Runs alre
 ``--ledger`` are not rerun (resume after an interruption), and their time is not counted,
 so use a fresh ledger for figures you report.
 
+``--record`` also writes the figures as JSON to
+``src/swarmforage/experiments/study_time.json`` (or PATH), which the ``reproduce`` report
+shows under "How long it took".
+
 This takes hours of the machine's cores; run it when nothing else does, e.g.
 ``nohup .venv/bin/python benchmarks/bench_study_time.py --ledger study.sqlite > study_time.txt &``.
 """
@@ -32,6 +36,7 @@ import sys
 import time
 from pathlib import Path
 
+RECORD = Path(__file__).resolve().parents[1] / "src" / "swarmforage" / "experiments" / "study_time.json"
 DEFAULT = ("queue", "foraging", "scalability", "vision-foraging", "vision-1d", "gains")
 
 
@@ -62,6 +67,8 @@ def main(argv=None) -> None:
     ap.add_argument("--share", default="", help="NAME=SHARE,...: project these experiments from a sample too")
     ap.add_argument("--profile", default="paper", choices=("paper", "original"))
     ap.add_argument("--ledger", type=Path, default=Path("study_time.sqlite"))
+    ap.add_argument("--record", type=Path, nargs="?", const=RECORD, default=None,
+                    help=f"write the figures as JSON (default path {RECORD})")
     args = ap.parse_args(argv)
 
     from swarmforage.executors import make_executor
@@ -78,6 +85,7 @@ def main(argv=None) -> None:
         key, _, value = item.partition("=")
         shares[key.strip()] = float(value)
     total = 0.0
+    rows = []
     for name in [n.strip() for n in args.experiments.split(",") if n.strip()]:
         experiment = get(name)
         options = GridOptions(profile=args.profile)
@@ -98,7 +106,19 @@ def main(argv=None) -> None:
             note = f"sample of {report.total} runs ({share:.0%}); projected for all {full}"
             took, runs = took / share, full
         total += took
+        rows.append({"experiment": name, "runs": runs, "wall_s": round(took, 1), "runs_per_s": round(rate, 3),
+                     "note": note})
         print(f"{name:<18}{runs:>9}{took / 60:>10.1f} min{rate:>9.2f}  {note}", flush=True)
+    if args.record is not None:
+        import datetime
+        import json
+
+        from swarmforage.version import code_version
+
+        record = {"date": datetime.date.today().isoformat(), "version": code_version(), "cores": os.cpu_count(),
+                  "workers": args.workers, "profile": args.profile, "total_s": round(total, 1), "rows": rows}
+        args.record.write_text(json.dumps(record, indent=1) + "\n")
+        print(f"recorded in {args.record}")
     print(f"{'total':<18}{'':>9}{total / 60:>10.1f} min ({total / 3600:.2f} h)")
 
 

@@ -189,6 +189,17 @@ def test_reproduce_writes_figures_tables_and_a_report(tmp_path):
     assert "| vision1d-rises: The share of forward moves rises with P_s at 1 and 4 Hz |" in report
     assert any(v in report for v in ("**agrees**", "**differs**"))
     assert "## What reproduces and what does not" in report
+    # how long it took: this run's row, and the recorded full-study timings shipped with the package
+    import re
+
+    from swarmforage.experiments.reproduce import STUDY_TIME_RECORD
+
+    row = re.search(r"^\| vision-1d \| paper \| (\d+) \| \d+\.\d min \| (\d+\.\d\d) \|$", report, re.M)
+    assert row and int(row.group(1)) > 0 and float(row.group(2)) > 0, report
+    assert STUDY_TIME_RECORD.exists()
+    recorded = json.loads(STUDY_TIME_RECORD.read_text())
+    assert "The whole study at full size" in report
+    assert all(f"| {r['experiment']} | {r['runs']} |" in report for r in recorded["rows"])
     assert (out / "figures" / "fig9_vision-1d.png").stat().st_size > 0
     assert json.loads((out / "tables" / "vision-1d.json").read_text())["parts"]["per_point"]["rows"]
 

@@ -158,6 +158,46 @@ def _summary(outcomes: list[ExperimentOutcome], profiles: Sequence[str]) -> list
     return lines + [""]
 
 
+#: The full-study timings that ``benchmarks/bench_study_time.py --record`` measured (shipped with the package).
+STUDY_TIME_RECORD = Path(__file__).with_name("study_time.json")
+
+
+def _duration(seconds: float) -> str:
+    """``-`` for nothing, minutes below two hours, else hours."""
+    if not seconds:
+        return "-"
+    return f"{seconds / 60:.1f} min" if seconds < 7200 else f"{seconds / 3600:.2f} h"
+
+
+def _timings(outcomes: list[ExperimentOutcome]) -> list[str]:
+    """'How long it took': per experiment and profile, this run's wall time, new runs and runs/s,
+    then the recorded full-size timings of the whole study, if the package has them."""
+    import json
+
+    lines = ["## How long it took", "",
+             "This reproduction, per experiment (wall time of its sweep; runs already in the ledger cost nothing):", "",
+             "| experiment | profile | new runs | wall time | runs/s |", "|---|---|---|---|---|"]
+    for o in outcomes:
+        s = o.sweep
+        rate = f"{s.added / s.elapsed:.2f}" if s.elapsed > 0 and s.added else "-"
+        lines.append(f"| {o.experiment.name} | {o.profile} | {s.added} | {s.elapsed / 60:.1f} min | {rate} |")
+    lines.append("")
+    try:
+        record = json.loads(STUDY_TIME_RECORD.read_text())
+    except (OSError, ValueError):
+        return lines
+    lines += [f"The whole study at full size (`benchmarks/bench_study_time.py`, {record['cores']} cores, "
+              f"{record['workers']} workers, profile {record['profile']}, swarmforage {record['version']}, "
+              f"measured {record['date']}):", "",
+              "| experiment | runs | wall time | runs/s | note |", "|---|---|---|---|---|"]
+    for row in record["rows"]:
+        rate = f"{row['runs_per_s']:.2f}" if row["runs_per_s"] else "-"
+        lines.append(f"| {row['experiment']} | {row['runs']} | {_duration(row['wall_s'])} | {rate} | "
+                     f"{row.get('note', '')} |")
+    lines += [f"| total | | {_duration(record['total_s'])} | | |", ""]
+    return lines
+
+
 def write_report(outcomes: list[ExperimentOutcome], quick: bool, elapsed: float, store_path: Path) -> str:
     """The Markdown report: settings, the study's claims with ours and the verdicts per profile, then each
     experiment's table and figure."""
@@ -173,6 +213,7 @@ def write_report(outcomes: list[ExperimentOutcome], quick: bool, elapsed: float,
              " (paper = the study's text, original = the authors' code; the switches are in the README)",
              f"- ledger: `{store_path}` (query it with sqlite3; schema in docs/experiments.md)", ""]
     lines += _summary(outcomes, profiles)
+    lines += _timings(outcomes)
     lines += ["## The study's claims", "",
               "Ours: value [95 % CI]; `>=` / `<=` where censored runs make it a bound. Each claim's verdict follows "
               "the rule in its row.", ""]
