@@ -306,8 +306,11 @@ def _build(controller, noise, detector, label: str) -> Engine:
                    wk.pair_d, wk.pair_e, wk.pair_at, se.S, se.V, se.cnt)
         hear(k_step, xy, bcast, se, pc)
 
-    def sense_at(k, ks, st, pr, cs, cp):
-        """Phases 0 and 1 of step ``k`` (step key ``ks``): vision on a vision step, then broadcasts and hearing."""
+    def step(st, pr, cs, cp):
+        """Advance the whole swarm by one time step ``dt``."""
+        counters = st.tallies.counters
+        k = counters[STEP]
+        ks = rng.step_key(pr.world.seed, k)
         pv = pr.vision
         if uses_vision and k % pv.vis_every == 0:
             sw = st.swarm
@@ -319,20 +322,24 @@ def _build(controller, noise, detector, label: str) -> Engine:
                           wk.cand_cnt, wk.cand_at)
         if uses_sound:
             communicate(ks, st, pr, cs, cp)
-
-    def step(st, pr, cs, cp):
-        """Advance the whole swarm by one time step ``dt``."""
-        counters = st.tallies.counters
-        k = counters[STEP]
-        ks = rng.step_key(pr.world.seed, k)
-        sense_at(k, ks, st, pr, cs, cp)
         act_all(k, ks, st, pr, cs, cp)
         counters[STEP] = k + 1
 
     def sense(st, pr, cs, cp):
         """The first half of the next step: phases 0 and 1 (what the robots will decide on)."""
         k = st.tallies.counters[STEP]
-        sense_at(k, rng.step_key(pr.world.seed, k), st, pr, cs, cp)
+        ks = rng.step_key(pr.world.seed, k)
+        pv = pr.vision
+        if uses_vision and k % pv.vis_every == 0:
+            sw = st.swarm
+            se = st.senses
+            wk = st.work
+            update_vision(ks, sw.xy, sw.heading, sw.mode, pr.world.targets, st.targets.picked, pv.grid_nx, pv.cell,
+                          pr.world.half, pv.cell_start, pv.cell_items, pv.range2, pv.skin, pv.fov_full, pv.fov_half,
+                          pv.fov_bug, pv.detector, pv.draws, se.seen, se.seen_list, se.seen_cnt, wk.scratch, wk.cand,
+                          wk.cand_cnt, wk.cand_at)
+        if uses_sound:
+            communicate(ks, st, pr, cs, cp)
 
     def act(st, pr, cs, cp):
         """The second half of a step begun by :func:`sense`: phase 2, then the step count."""
@@ -362,12 +369,11 @@ def _build(controller, noise, detector, label: str) -> Engine:
     # name, and an index that mentions a controller's records can only be read where that
     # controller is loaded.
     prefix = f"engine_{controller.name}_{controller.identity}_{noise.name}_{detector.name}"
-    for fn in (act_all, hear, communicate, sense_at, step, run_until, sense, act, act_sense):
+    for fn in (act_all, hear, communicate, step, run_until, sense, act, act_sense):
         fn.__qualname__ = f"{prefix}.{fn.__name__}"
     act_all = kernel_jit(act_all, inline="always", label=f"act_all[{label}]")
     hear = kernel_jit(hear, inline="always", label=f"hear[{label}]")
     communicate = kernel_jit(communicate, inline="always", label=f"communicate[{label}]")
-    sense_at = kernel_jit(sense_at, inline="always", label=f"sense_at[{label}]")
     step = kernel_jit(step, inline="always", label=f"step[{label}]")
     run_until = kernel_jit(run_until, label=f"run_until[{label}]")
     # the step split in two halves, for a caller that acts between sensing and acting
