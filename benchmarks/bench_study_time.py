@@ -19,6 +19,15 @@ give its 211,680 runs the hours they take); such rows say "projected". Runs alre
 ``--ledger`` are not rerun (resume after an interruption), and their time is not counted,
 so use a fresh ledger for figures you report.
 
+A full-size run longer than one sitting can be spread over several: rerun the same command
+on the same ``--ledger`` (it resumes), then ``--timestamps`` reads the time back from the
+ledger instead of running anything: per experiment, the sum of the gaps between consecutive
+stored batches (each run's ``finished_at``), leaving out gaps over ``--pause`` seconds (the
+time between sittings); an experiment not yet complete is projected from the share stored
+(fair for a ``--share`` sample, which is spread evenly; a full-size sweep cut short stores its
+runs in grid order, so finish it before reading its time).
+(On one sitting this agrees with the clock within its start-up: gains 1,268 s against 1,280 s.)
+
 ``--record`` also writes the figures as JSON to
 ``src/swarmforage/experiments/study_time.json`` (or PATH), which the ``reproduce`` report
 shows under "How long it took".
@@ -59,6 +68,34 @@ class _Sample:
         return [specs[i] for i in sorted(order[::step])]
 
 
+def _from_timestamps(args) -> None:
+    """Per experiment: stored runs, active time (gaps between stored batches up to ``--pause`` s), runs/s."""
+    import sqlite3
+
+    from swarmforage.experiments.base import GridOptions
+    from swarmforage.experiments.registry import get
+
+    db = sqlite3.connect(f"file:{args.ledger}?mode=ro", uri=True)
+    print(f"from the timestamps of {args.ledger} (gaps over {args.pause:g} s are pauses)")
+    print(f"{'experiment':<18}{'runs':>9}{'wall time':>14}{'runs/s':>9}  note")
+    total = 0.0
+    for name in [n.strip() for n in args.experiments.split(",") if n.strip()]:
+        stamps = sorted(t for (t,) in db.execute(
+            "select r.finished_at from runs r join points p using (point) where p.experiment = ?", (name,)))
+        if len(stamps) < 2:
+            print(f"{name:<18}{len(stamps):>9}  (too few stored runs)")
+            continue
+        active = sum(g for g in (b - a for a, b in zip(stamps, stamps[1:])) if g <= args.pause * 1000) / 1000
+        full = len(get(name).specs(GridOptions(profile=args.profile)))
+        rate = len(stamps) / active
+        took, note = active, ""
+        if len(stamps) < full:
+            took, note = full / rate, f"{len(stamps)} of {full} stored; projected"
+        total += took
+        print(f"{name:<18}{full:>9}{took / 60:>10.1f} min{rate:>9.2f}  {note}", flush=True)
+    print(f"{'total':<18}{'':>9}{total / 60:>10.1f} min ({total / 3600:.2f} h)")
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--experiments", default=",".join(DEFAULT))
@@ -69,6 +106,8 @@ def main(argv=None) -> None:
     ap.add_argument("--ledger", type=Path, default=Path("study_time.sqlite"))
     ap.add_argument("--record", type=Path, nargs="?", const=RECORD, default=None,
                     help=f"write the figures as JSON (default path {RECORD})")
+    ap.add_argument("--timestamps", action="store_true", help="report the time from the ledger's timestamps; run nothing")
+    ap.add_argument("--pause", type=float, default=120.0, help="with --timestamps: longer gaps (s) are pauses")
     args = ap.parse_args(argv)
 
     from swarmforage.executors import make_executor
@@ -80,6 +119,9 @@ def main(argv=None) -> None:
     print(f"full-size study on {os.cpu_count()} cores, {args.workers} workers, profile {args.profile}; "
           f"ledger {args.ledger}")
     print(f"{'experiment':<18}{'runs':>9}{'wall time':>14}{'runs/s':>9}  note")
+    if args.timestamps:
+        _from_timestamps(args)
+        return
     shares = {"gains": args.gains_share}
     for item in filter(None, (x.strip() for x in args.share.split(","))):
         key, _, value = item.partition("=")
