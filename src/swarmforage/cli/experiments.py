@@ -135,6 +135,19 @@ def prepare_sweep(experiment, store, options, local: bool = True, stream=None) -
         compiling_note(stream)
 
 
+def _sweep_with_bar(experiment, store, options, factory, args: argparse.Namespace):
+    """Plan what the sweep needs (:func:`prepare_sweep`), then run it on ``factory()`` with a
+    progress bar; returns the :class:`~swarmforage.experiments.sweep.SweepReport`."""
+    from ..experiments.sweep import run_sweep
+
+    prepare_sweep(experiment, store, options, local=args.executor == "local")
+    printer = SweepBar()
+    try:
+        return run_sweep(experiment, store, factory(), options, progress=printer)
+    finally:
+        printer.close()
+
+
 def _finish(report) -> int:
     for msg in report.errors:
         print(f"swarmforage experiment: run failed: {msg}", file=sys.stderr)
@@ -152,7 +165,6 @@ def _finish(report) -> int:
 # --------------------------------------------------------------------------- handlers
 def _cmd_experiment(args: argparse.Namespace) -> int:
     from ..experiments.registry import resolve_experiment
-    from ..experiments.sweep import run_sweep
     from ..store import open_store
 
     experiment = _user_with(args, "collect") or resolve_experiment(args.name)
@@ -160,12 +172,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     experiment.resolve(options)  # reject bad options before opening anything
     factory = _executor_factory(args)
     with open_store(args.store) as store:
-        prepare_sweep(experiment, store, options, local=args.executor == "local")
-        printer = SweepBar()
-        try:
-            report = run_sweep(experiment, store, factory(), options, progress=printer)
-        finally:
-            printer.close()
+        report = _sweep_with_bar(experiment, store, options, factory, args)
     return _finish(report)
 
 
@@ -274,7 +281,6 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     from ..experiments.base import GridOptions
     from ..experiments.figures import save_figure
     from ..experiments.registry import get
-    from ..experiments.sweep import run_sweep
     from ..experiments.tables import select_runs
     from ..store import open_store
 
@@ -289,13 +295,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
           f"{DEMO_REPS} repetitions; ledger {store_path}", file=sys.stderr)
     factory = _executor_factory(args)
     with open_store(store_path) as store:
-        prepare_sweep(experiment, store, options, local=args.executor == "local")
-        printer = SweepBar()
-        try:
-            report = run_sweep(experiment, store, factory(), options, progress=printer)
-        finally:
-            printer.close()
-        code = _finish(report)
+        code = _finish(_sweep_with_bar(experiment, store, options, factory, args))
         if code:
             return code
         tab = experiment.table(select_runs(experiment, store, options))
