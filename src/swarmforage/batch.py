@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import json
 import math
 import sys
 import tempfile
@@ -157,15 +158,18 @@ def sweep(base: SimConfig, axes: Mapping[str, list], reps: int = 3, *, workers: 
     from .collect import as_collect
     from .experiments.runners import SimulationWithExtras
     from .metrics import METRICS, get_metric
+    from .plugins import in_use
 
     collect = as_collect(collect)
     metric_names = list(METRICS) if metrics is None else [metrics] if isinstance(metrics, str) else list(metrics)
     functions = [(m, get_metric(m)) for m in metric_names]
     experiment = user_experiment({"experiment": {"name": name, "reps": reps}, "base": base.to_dict(),
                                   "axes": {k: list(v) for k, v in axes.items()}}, source="sweep()")
-    if collect is not None or functions:
-        experiment = dataclasses.replace(experiment, run=SimulationWithExtras(collect, functions))
     options = GridOptions(max_time=max_time)
+    specs = experiment.specs(options)
+    if collect is not None or functions:
+        plugins = in_use(json.loads(s.config_json) for s in specs)
+        experiment = dataclasses.replace(experiment, run=SimulationWithExtras(collect, functions, plugins))
     runner = make_executor(executor, workers, scheduler)
     with contextlib.ExitStack() as stack:
         if store is None:
@@ -185,7 +189,7 @@ def sweep(base: SimConfig, axes: Mapping[str, list], reps: int = 3, *, workers: 
                                     "stored; call again with the same store to continue")
         if outcome.failed:
             raise RuntimeError(f"{outcome.failed} runs failed (not stored): " + "; ".join(outcome.errors))
-        keys = {s.run_key for s in experiment.specs(options)}
+        keys = {s.run_key for s in specs}
         frame = runs_frame(ledger, experiment.namespace)
         collected = ledger.collected(experiment.namespace, keys) if collect is not None else None
     frame = frame[frame["run_key"].isin(keys)]

@@ -70,12 +70,8 @@ def load_metric(spec: str) -> str:
     if ":" not in spec:
         get_metric(spec)
         return spec
-    module, name, path, new = load_spec(spec, "metric", "swarmforage_metrics")
+    module, name, path, _ = load_spec(spec, "metric", "swarmforage_metrics")
     where = str(path) if path is not None else spec.rpartition(":")[0]
-    if new:
-        import cloudpickle
-
-        cloudpickle.register_pickle_by_value(module)  # workers cannot import it by this name
     fn = getattr(module, name, None)
     if not callable(fn):
         raise ConfigError("metric", spec, f"{where} has no function named {name}")

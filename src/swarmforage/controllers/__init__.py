@@ -19,7 +19,7 @@ from ..core.imports import load_spec
 from . import random_walk, repatt, route
 from .base import Controller
 
-__all__ = ["Controller", "CONTROLLERS", "register_controller", "get_controller", "load_controller",
+__all__ = ["Controller", "CONTROLLERS", "BUILT_IN", "register_controller", "get_controller", "load_controller",
            "load_controllers_from_env", "ENV"]
 
 #: Environment variable listing the sources (``path.py:NAME`` or ``module:NAME``, separated by ``;``) of registered controllers.
@@ -28,6 +28,8 @@ _SEP = ";"
 _LOADED: set[str] = set()  # sources loaded in this process
 
 CONTROLLERS: dict[str, Controller] = {c.name: c for c in (repatt.CONTROLLER, random_walk.CONTROLLER, route.CONTROLLER)}
+#: The built-in controllers' names (a registered controller may not take one).
+BUILT_IN: tuple[str, ...] = tuple(CONTROLLERS)
 
 
 def register_controller(controller: Controller, *, source: str | None = None) -> Controller:
@@ -40,7 +42,7 @@ def register_controller(controller: Controller, *, source: str | None = None) ->
     if not isinstance(controller, Controller):
         raise ConfigError("controller", type(controller).__name__, "must be a swarmforage Controller")
     if controller.name in CONTROLLERS and CONTROLLERS[controller.name] is not controller \
-            and controller.name in ("rw", "repatt", "alns"):
+            and controller.name in BUILT_IN:
         raise ConfigError("controller.name", controller.name, "is a built-in controller; choose another name")
     register_controller_config(controller.name, controller.config)
     CONTROLLERS[controller.name] = controller

@@ -1,4 +1,4 @@
-"""Loading a user's object from ``"path/to/file.py:NAME"`` or ``"package.module:NAME"``.
+"""Loading a user's object from ``"path/to/file.py:NAME"`` or ``"package.module:NAME"``, or a whole file or module.
 
 A file is imported under a module name fixed by its resolved path (the same in every process,
 which numba's cache needs for compiled closures), at most once per process.
@@ -15,7 +15,7 @@ from types import ModuleType
 
 from .errors import ConfigError
 
-__all__ = ["load_spec"]
+__all__ = ["load_spec", "load_module"]
 
 
 def load_spec(spec: str, field: str, prefix: str) -> tuple[ModuleType, str, Path | None, bool]:
@@ -23,21 +23,31 @@ def load_spec(spec: str, field: str, prefix: str) -> tuple[ModuleType, str, Path
     if not isinstance(spec, str) or ":" not in spec:
         raise ConfigError(field, spec, "must be path/to/file.py:NAME or package.module:NAME")
     where, _, name = spec.rpartition(":")
+    module, path, new = load_module(where, field, prefix, spec)
+    return module, name, path, new
+
+
+def load_module(where: str, field: str, prefix: str, given: str | None = None) -> tuple[ModuleType, Path | None, bool]:
+    """``(module, file path or None, newly imported)`` of ``"path/to/file.py"`` or ``"package.module"``.
+
+    A bad one is a :class:`ConfigError` on ``field`` that shows ``given`` (default ``where``).
+    """
+    given = where if given is None else given
     if not where.endswith(".py"):
         try:
-            return importlib.import_module(where), name, None, False
+            return importlib.import_module(where), None, False
         except ImportError as exc:
-            raise ConfigError(field, spec, f"cannot import {where} ({exc})") from None
+            raise ConfigError(field, given, f"cannot import {where} ({exc})") from None
     path = Path(where).expanduser().resolve()
     if not path.is_file():
-        raise ConfigError(field, spec, f"no such file: {path}")
+        raise ConfigError(field, given, f"no such file: {path}")
     module_name = f"{prefix}_{path.stem}_{hashlib.sha256(str(path).encode()).hexdigest()[:12]}"
     module = sys.modules.get(module_name)
     if module is not None:
-        return module, name, path, False
+        return module, path, False
     file_spec = importlib.util.spec_from_file_location(module_name, path)
     if file_spec is None or file_spec.loader is None:
-        raise ConfigError(field, spec, f"{path} cannot be imported as a Python module")
+        raise ConfigError(field, given, f"{path} cannot be imported as a Python module")
     module = importlib.util.module_from_spec(file_spec)
     sys.modules[module_name] = module
     try:
@@ -45,4 +55,16 @@ def load_spec(spec: str, field: str, prefix: str) -> tuple[ModuleType, str, Path
     except Exception:
         del sys.modules[module_name]
         raise
-    return module, name, path, True
+    _pickle_by_value(module)
+    return module, path, True
+
+
+def _pickle_by_value(module: ModuleType) -> None:
+    """Pickle the file's functions by value (worker processes cannot import it by its name):
+    with cloudpickle for plain functions and classes, and with numba's own copy of it for the
+    Python source of compiled functions."""
+    import cloudpickle
+    from numba import cloudpickle as numba_cloudpickle
+
+    cloudpickle.register_pickle_by_value(module)
+    numba_cloudpickle.register_pickle_by_value(module)

@@ -29,19 +29,32 @@ def warm_simulation() -> None:
 
 
 class SimulationWithExtras:
-    """A run function that also collects per-step data and computes custom metrics in the worker.
+    """A run function that also collects per-step data and computes custom metrics in the worker,
+    with the caller's plug-ins.
 
     ``run(config_json, seed) -> (result_json, extras)``: ``result_json`` is exactly
     :func:`run_simulation`'s (collection never changes a result); ``extras`` holds
     ``"collected"`` (:func:`swarmforage.collect.encode_collected` bytes) and/or ``"metrics"``
-    (``{name: float | None}``). The collection spec and metric functions travel by value
-    (cloudpickle), so functions defined in a notebook reach spawned and Dask workers.
+    (``{name: float | None}``). The collection spec, the metric functions and the plug-ins the
+    runs name (:class:`swarmforage.plugins.Plugins`, registered in the worker before its first
+    run) travel by value (cloudpickle), so functions defined in a notebook reach spawned and
+    Dask workers.
     """
 
-    def __init__(self, collect=None, metrics=()):
+    def __init__(self, collect=None, metrics=(), plugins=None):
         import cloudpickle
 
-        self.payload = cloudpickle.dumps((collect, list(metrics)))
+        from ..core.errors import ConfigError
+        from ..plugins import Plugins
+
+        plugins = plugins or Plugins()
+        try:
+            self.payload = cloudpickle.dumps((collect, list(metrics), plugins))
+        except Exception as exc:
+            sent = ["the collection"] * (collect is not None) + [f"metric {m}" for m, _ in metrics] + plugins.names
+            raise ConfigError("sweep", ", ".join(sent),
+                              f"cannot be sent to the worker processes ({type(exc).__name__}: {exc}); "
+                              "define them at the top level of a module, file or notebook") from None
         self._loaded = None
 
     def __getstate__(self):
@@ -57,10 +70,12 @@ class SimulationWithExtras:
         from .. import simulate
         from ..config import SimConfig
         from ..metrics import compute_metrics
+        from ..plugins import register
 
         if self._loaded is None:
             self._loaded = pickle.loads(self.payload)
-        collect, metrics = self._loaded
+            register(self._loaded[2])
+        collect, metrics, _ = self._loaded
         config = SimConfig.from_dict(json.loads(config_json))
         result = simulate(config, int(seed), collect=collect)
         extras: dict[str, object] = {}

@@ -11,6 +11,8 @@
     collect = 40                   # optional: per-step data every 40 steps, stored beside each run
     metrics = ["metrics.py:delivered_share"]  # optional: custom metrics (file relative to this TOML, or a registered name)
     metric = "delivered_share"     # optional: what the table and figure show instead of t_90
+    plugins = ["laplace.py"]       # optional: files (relative to this TOML) or modules that register
+                                   # controllers, noise forms or detectors when imported
 
     [base]                         # a SimConfig table (profile + sections), as `show-config` prints
     profile = "paper"
@@ -26,6 +28,10 @@ The table has one row per grid point (runs, censored, mean t_90, 95 % CI, and th
 normalised value when ``normalise`` is set); the figure draws those values as bars with
 their CIs. With ``metric``, the rows give the mean of that custom metric over the runs that
 stored it (``mean``, 95 % t-interval ``ci_low``/``ci_high``) instead of t_90.
+
+``plugins`` are imported before the base is read, so the base and the axes may name what
+they register; the plug-ins the grid names travel to the workers with the run function
+(:mod:`swarmforage.plugins`).
 """
 
 from __future__ import annotations
@@ -46,7 +52,7 @@ from .tables import CENSORING_NOTE, NORM_COLUMNS, normalisation_note, TIME_COLUM
 __all__ = ["load_user_experiment", "user_experiment"]
 
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
-_EXPERIMENT_KEYS = {"name", "title", "reps", "normalise", "quick", "collect", "metrics", "metric"}
+_EXPERIMENT_KEYS = {"name", "title", "reps", "normalise", "quick", "collect", "metrics", "metric", "plugins"}
 #: Columns of a metric table (the ``metric`` option).
 METRIC_COLUMNS = ("runs", "mean", "ci_low", "ci_high")
 
@@ -98,6 +104,7 @@ def user_experiment(data: dict[str, Any], source: str = "<dict>") -> Experiment:
     title = meta.get("title")
     if title is not None and not isinstance(title, str):
         raise ConfigError("experiment.title", title, "must be a text, e.g. title = \"RW vs RepAtt\"")
+    _import_plugins(meta.get("plugins", []), source)
     base = SimConfig.from_dict(data.get("base") or {})
     axes = data.get("axes") or {}
     if not isinstance(axes, dict) or not axes:
@@ -125,7 +132,7 @@ def user_experiment(data: dict[str, Any], source: str = "<dict>") -> Experiment:
                 raise ConfigError(f"experiment.normalise.{k}", v, f"must be one of the axis values {axes[k]}")
     quick = _quick_settings(meta.get("quick"), reps)
     keys = tuple(axes)
-    run = _run_function(meta, source)
+    run = _run_function(meta, source, _plugins_in_use(base, axes))
     metric = meta.get("metric")
 
     def grid(r: Resolved) -> list[GridPoint]:
@@ -219,8 +226,42 @@ def _point_config(base: SimConfig, labels: dict[str, Any], max_time: float | Non
 
 
 
-def _run_function(meta: dict[str, Any], source: str):
-    """``None`` (the plain simulation) or a :class:`~.runners.SimulationWithExtras` for ``collect`` / ``metrics``."""
+def _relative_to(source: str, where: str) -> str:
+    """A ``.py`` file named in the TOML file ``source``, relative to that file's folder."""
+    if where.endswith(".py") and not Path(where).is_absolute():
+        here = Path(source).parent if source.endswith(".toml") else Path(".")
+        return str(here / where)
+    return where
+
+
+def _import_plugins(specs: Any, source: str) -> None:
+    """Import each ``experiment.plugins`` entry (a file relative to the TOML, or a module) for its registrations."""
+    from ..core.imports import load_module
+
+    if not isinstance(specs, list) or not all(isinstance(m, str) for m in specs):
+        raise ConfigError("experiment.plugins", specs, "must be a list of \"file.py\" or \"package.module\" texts")
+    for spec in specs:
+        load_module(_relative_to(source, spec), "experiment.plugins", "swarmforage_plugins", spec)
+
+
+def _plugins_in_use(base: SimConfig, axes: dict[str, list]):
+    """The registered plug-ins the grid names: the base's, and those each axis value sets (names are per axis)."""
+    from ..plugins import in_use
+
+    configs: list[dict[str, Any]] = [base.to_dict()]
+    for axis, values in axes.items():
+        for value in values:
+            if axis == "algorithm":
+                configs.append(algorithm_overrides(value, legacy_gains(base.controller)))
+            elif "." in axis:
+                section, fld = axis.split(".", 1)
+                configs.append({section: {fld: value}})
+    return in_use(configs)
+
+
+def _run_function(meta: dict[str, Any], source: str, plugins):
+    """``None`` (the plain simulation) or a :class:`~.runners.SimulationWithExtras` for ``collect`` / ``metrics``
+    / the ``plugins`` the runs name."""
     from ..collect import Collect
     from ..metrics import get_metric, load_metric
 
@@ -233,22 +274,19 @@ def _run_function(meta: dict[str, Any], source: str):
     specs = meta.get("metrics", [])
     if not isinstance(specs, list) or not all(isinstance(m, str) for m in specs):
         raise ConfigError("experiment.metrics", specs, "must be a list of metric names or \"file.py:NAME\" texts")
-    here = Path(source).parent if source.endswith(".toml") else Path(".")
     names = []
     for spec in specs:
         where, sep, fn_name = spec.rpartition(":")
-        if sep and where.endswith(".py") and not Path(where).is_absolute():
-            spec = f"{here / where}:{fn_name}"
-        names.append(load_metric(spec))
+        names.append(load_metric(f"{_relative_to(source, where)}:{fn_name}" if sep else spec))
     metric = meta.get("metric")
     if metric is not None and metric not in names:
         raise ConfigError("experiment.metric", metric, "must be one of experiment.metrics (" + ", ".join(names) + ")"
                           if names else "needs experiment.metrics to list it")
-    if collect is None and not names:
+    if collect is None and not names and not plugins:
         return None
     from .runners import SimulationWithExtras
 
-    return SimulationWithExtras(collect, [(n, get_metric(n)) for n in names])
+    return SimulationWithExtras(collect, [(n, get_metric(n)) for n in names], plugins)
 
 
 def metric_rows(runs, keys: tuple[str, ...], metric: str) -> list[dict[str, Any]]:

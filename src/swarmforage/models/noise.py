@@ -35,7 +35,7 @@ from ..core.errors import ConfigError
 from ..core.jit import kernel_jit
 from .comm import term_variance_original
 
-__all__ = ["NoiseForm", "NOISE_FORMS", "register_noise_form", "noise_form"]
+__all__ = ["NoiseForm", "NOISE_FORMS", "BUILT_IN", "register_noise_form", "noise_form"]
 
 
 @dataclass(frozen=True)
@@ -84,6 +84,8 @@ NOISE_FORMS: dict[str, NoiseForm] = {
     "paper": NoiseForm("paper", lambda c: ((c.noise_rel_std * c.noise) ** 2,), paper_variance),
     "original": NoiseForm("original", lambda c: (c.noise, c.orig_noise_mean, c.orig_noise_std), original_variance),
 }
+#: The built-in forms' names.
+BUILT_IN: tuple[str, ...] = tuple(NOISE_FORMS)
 
 
 def register_noise_form(form: NoiseForm) -> None:

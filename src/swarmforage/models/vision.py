@@ -30,7 +30,7 @@ from ..core import rng
 from ..core.jit import kernel_jit
 
 __all__ = ["DetectorPreset", "PRESETS", "stationary_p_s", "chain_next", "get_preset", "register_preset",
-           "DetectorModel", "DETECTORS", "register_detector", "detector_model", "markov_detect"]
+           "DetectorModel", "DETECTORS", "BUILT_IN", "register_detector", "detector_model", "markov_detect"]
 
 
 @dataclass(frozen=True)
@@ -119,6 +119,8 @@ class DetectorModel:
 DETECTORS: dict[str, DetectorModel] = {
     "markov": DetectorModel("markov", _markov_params, markov_detect, _markov_draws),
 }
+#: The built-in models' names.
+BUILT_IN: tuple[str, ...] = tuple(DETECTORS)
 
 
 def register_detector(model: DetectorModel) -> None:

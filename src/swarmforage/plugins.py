@@ -1,0 +1,82 @@
+"""The caller's plug-ins, carried to a sweep's worker processes by value.
+
+A sweep's workers are fresh processes (spawned, or Dask workers) that know only the
+built-in controllers, noise forms and detector models. :func:`swarmforage.sweep` finds the
+plug-ins registered in the calling process that its runs name (:func:`in_use`: a
+``controller.kind``, ``comm.noise_form`` or ``vision.detector`` that is not built in),
+packs them with its run function (cloudpickle; a function defined in a notebook, a script
+or a file loaded by path travels by value, one in an importable module by reference), and
+each worker registers them (:func:`register`) before it reads its first configuration. So
+a noise form or a detector defined in a notebook cell reaches the workers exactly as a
+custom metric does.
+
+Registering again in the worker rebuilds the same compiled functions from their Python
+source, so a run gives the same result in a worker as in the caller
+(``tests/test_plugins.py``). The command line has no caller's process to carry from: there a
+controller is named by its file (``--controller``, ``$SWARMFORAGE_CONTROLLERS``), and a
+noise form or detector is registered by that file at import (docs/extending.md).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Iterable, Mapping
+
+__all__ = ["Plugins", "in_use", "register"]
+
+
+@dataclass(frozen=True)
+class Plugins:
+    """Registered plug-in objects: ``Controller``, ``NoiseForm`` and ``DetectorModel`` instances."""
+
+    controllers: tuple = ()
+    noise_forms: tuple = ()
+    detectors: tuple = ()
+
+    def __bool__(self) -> bool:
+        return bool(self.controllers or self.noise_forms or self.detectors)
+
+    @property
+    def names(self) -> list[str]:
+        """``["controller levy", "noise form laplace", ...]``, for messages."""
+        return ([f"controller {c.name}" for c in self.controllers] + [f"noise form {f.name}" for f in self.noise_forms]
+                + [f"detector {d.name}" for d in self.detectors])
+
+
+def _field(config: Mapping[str, Any], section: str, name: str, default: str) -> str:
+    value = (config.get(section) or {}).get(name, default)
+    return value if isinstance(value, str) else default
+
+
+def in_use(configs: Iterable[Mapping[str, Any]]) -> Plugins:
+    """The registered plug-ins, other than the built-in ones, that the config dicts ``configs`` name."""
+    from .controllers import BUILT_IN as BUILT_IN_CONTROLLERS, CONTROLLERS
+    from .models.noise import BUILT_IN as BUILT_IN_FORMS, NOISE_FORMS
+    from .models.vision import BUILT_IN as BUILT_IN_DETECTORS, DETECTORS
+
+    kinds, forms, detectors = set(), set(), set()
+    for config in configs:
+        kinds.add(_field(config, "controller", "kind", "repatt"))
+        forms.add(_field(config, "comm", "noise_form", "paper"))
+        detectors.add(_field(config, "vision", "detector", "markov"))
+    return Plugins(
+        controllers=tuple(CONTROLLERS[k] for k in sorted(kinds - set(BUILT_IN_CONTROLLERS)) if k in CONTROLLERS),
+        noise_forms=tuple(NOISE_FORMS[f] for f in sorted(forms - set(BUILT_IN_FORMS)) if f in NOISE_FORMS),
+        detectors=tuple(DETECTORS[d] for d in sorted(detectors - set(BUILT_IN_DETECTORS)) if d in DETECTORS))
+
+
+def register(plugins: Plugins) -> None:
+    """Register each of ``plugins`` whose name this process does not know yet (in a worker)."""
+    from .controllers import CONTROLLERS, register_controller
+    from .models.noise import NOISE_FORMS, register_noise_form
+    from .models.vision import DETECTORS, register_detector
+
+    for controller in plugins.controllers:
+        if controller.name not in CONTROLLERS:
+            register_controller(controller)
+    for form in plugins.noise_forms:
+        if form.name not in NOISE_FORMS:
+            register_noise_form(form)
+    for model in plugins.detectors:
+        if model.name not in DETECTORS:
+            register_detector(model)

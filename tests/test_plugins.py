@@ -1,0 +1,183 @@
+"""Plug-ins reach a sweep's worker processes (swarmforage.plugins).
+
+The notebook case: a controller, a noise form and a detector defined in ``__main__`` (a script
+stands in for a notebook: the same module name, nothing a worker could import) are swept on
+two spawned workers; every run equals the same run done in the caller. A file loaded by path
+(a TOML experiment's ``plugins``) is checked the same way through the command line. Before plug-ins travelled with the run function, each of these runs failed in the
+worker with "comm.noise_form = 'laplace': must be one of paper, original".
+"""
+
+from __future__ import annotations
+
+import inspect
+import json
+import os
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+import pytest
+
+from swarmforage import ConfigError, SimConfig, simulate, sweep
+from swarmforage.models.noise import NoiseForm, paper_variance, register_noise_form
+from swarmforage.plugins import Plugins, in_use
+
+from .test_controllers import SteadyConfig, SteadyParams, steady_decide
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# the controller of tests/test_controllers.py, defined again in the script's __main__
+STEADY = "\n\n".join(inspect.getsource(o) for o in (SteadyConfig, SteadyParams, steady_decide.py_func))
+
+SCRIPT = '''
+import json, math, sys
+from swarmforage import ConfigError
+from dataclasses import dataclass
+from typing import NamedTuple
+import swarmforage as sf
+from swarmforage.controllers import register_controller
+from swarmforage.controllers.base import Controller, home_or_acquire, tumble
+from swarmforage.core import rng
+from swarmforage.core.jit import kernel_jit
+from swarmforage.experiments.algorithms import apply_algorithm
+from swarmforage.models.noise import NoiseForm, register_noise_form
+from swarmforage.models.vision import DetectorModel, register_detector
+from swarmforage.modes import DRIVE, SEARCH
+
+
+@kernel_jit(inline="always")
+def unit_laplace(u01):
+    u = u01 - 0.5
+    return -math.copysign(1.0, u) * math.log(1.0 - 2.0 * abs(u)) / math.sqrt(2.0)
+
+
+@kernel_jit(inline="always")
+def laplace_reading(k_step, xy, bcast, S, V, comm, R):
+    coef = comm.noise[0]
+    for i in range(S.shape[1]):
+        kr = rng.robot_key(k_step, i)
+        for k in range(S.shape[0]):
+            R[k, i] = S[k, i] + math.sqrt(coef * V[k, i]) * unit_laplace(rng.uniform(kr, rng.NOISE_SAMPLE, k))
+
+
+@dataclass(frozen=True)
+class MemorylessConfig:
+    p_detect: float = 0.5
+
+
+@kernel_jit(inline="always")
+def memoryless_detect(was_seen, k_robot, target, det):
+    return rng.uniform(k_robot, rng.VISION, target) < det[0]
+
+
+''' + STEADY + '''
+
+if __name__ == "__main__":
+    register_controller(Controller(name="steady", config=SteadyConfig, decide=steady_decide,
+                                   params=lambda config, prepared: SteadyParams(config.controller.p_turn)))
+    register_noise_form(NoiseForm("laplace", lambda c: ((c.noise_rel_std * c.noise) ** 2,), reading=laplace_reading))
+    register_detector(DetectorModel("memoryless", params=lambda v: (float(v.detector_params.p_detect),),
+                                    detect=memoryless_detect, config=MemorylessConfig))
+    base = sf.SimConfig.from_dict({"world": {"name": "One50m"}, "swarm": {"n_robots": 12}, "run": {"max_time": 150.0},
+                                   "comm": {"noise_form": "laplace", "queue": 5},
+                                   "vision": {"detector": "memoryless", "detector_params": {"p_detect": 0.6}}})
+    frame = sf.sweep(base, {"algorithm": ["n100q5", "steady"]}, reps=2, workers=2, progress=False, metrics=[])
+    out = []
+    for row in frame.to_dict("records"):
+        here = sf.simulate(apply_algorithm(base, row["algorithm"]), int(row["seed"])).to_row()
+        out.append({"algorithm": row["algorithm"], "worker": {k: row[k] for k in ("t_end", "picked", "delivered", "steps", "distance_m")},
+                    "caller": {k: here[k] for k in ("t_end", "picked", "delivered", "steps", "distance_m")}})
+    print(json.dumps(out))
+'''
+
+
+def test_plugins_defined_in_main_reach_the_workers(tmp_path):
+    script = tmp_path / "notebook_like.py"
+    script.write_text(SCRIPT)
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    env.pop("SWARMFORAGE_CONTROLLERS", None)
+    out = subprocess.run([sys.executable, str(script)],
+                         env=env, capture_output=True, text=True, cwd=str(tmp_path), timeout=600)
+    assert out.returncode == 0, out.stderr[-3000:]
+    rows = json.loads(out.stdout.strip().splitlines()[-1])
+    assert sorted(r["algorithm"] for r in rows) == ["n100q5", "n100q5", "steady", "steady"]
+    for r in rows:
+        assert r["worker"] == r["caller"], r
+    # the runs really used the plug-ins: they moved, and the two controllers differ
+    assert all(r["worker"]["distance_m"] > 0 for r in rows)
+    assert len({json.dumps(r["worker"], sort_keys=True) for r in rows}) == 4
+
+
+def test_in_use_finds_only_the_registered_plugins_the_runs_name():
+    double = NoiseForm("double-test", lambda c: ((2.0 * c.noise_rel_std * c.noise) ** 2,), paper_variance)
+    register_noise_form(double)
+    plain = SimConfig().to_dict()
+    assert not in_use([plain, SimConfig.from_profile("original").to_dict()])
+    named = SimConfig.from_dict({"comm": {"noise_form": "double-test"}}).to_dict()
+    found = in_use([plain, named, named])
+    assert found == Plugins(noise_forms=(double,)) and found.names == ["noise form double-test"]
+
+
+def test_a_plugin_that_cannot_travel_is_a_clear_error_before_any_run(tmp_path):
+    lock = threading.Lock()  # cannot be pickled
+    register_noise_form(NoiseForm("locked-test", lambda c: (lock.locked() + c.noise,), paper_variance))
+    store = tmp_path / "runs.sqlite"
+    with pytest.raises(ConfigError, match="noise form locked-test.*cannot be sent to the worker processes"):
+        sweep(SimConfig.from_dict({"comm": {"noise_form": "locked-test"}}), {"comm.noise": [1.0]}, reps=1,
+              workers=1, store=store, progress=False, metrics=[])
+    assert not store.exists()  # nothing started, nothing written
+
+
+LAPLACE_FILE = SCRIPT[:SCRIPT.index("@dataclass")] + '''
+register_noise_form(NoiseForm("laplace-toml", lambda c: ((c.noise_rel_std * c.noise) ** 2,), reading=laplace_reading))
+'''
+
+
+def test_a_toml_experiment_imports_its_plugins_and_its_workers_get_them(tmp_path):
+    """``experiment.plugins`` (a file beside the TOML) registers a noise form the base names;
+    two workers run the grid, and each stored run equals the run done here."""
+    from swarmforage.cli import main
+    from swarmforage.store import open_store
+
+    (tmp_path / "laplace.py").write_text(LAPLACE_FILE)
+    toml = tmp_path / "e.toml"
+    toml.write_text('[experiment]\nname = "plugin-test"\nreps = 2\nplugins = ["laplace.py"]\n'
+                    '[base]\nworld = { name = "One50m" }\nswarm = { n_robots = 10 }\nrun = { max_time = 120.0 }\n'
+                    'comm = { noise_form = "laplace-toml", queue = 5 }\n'
+                    '[axes]\n"comm.noise" = [50.0, 100.0]\n')
+    store = tmp_path / "s.sqlite"
+    assert main(["experiment", str(toml), "--store", str(store), "--workers", "2"]) == 0
+    with open_store(store, readonly=True) as s:
+        runs = list(s.rows())
+    assert len(runs) == 4
+    for run in runs:
+        config = SimConfig.from_dict(json.loads(run["config_json"]))
+        assert config.comm.noise_form == "laplace-toml"
+        assert json.loads(run["result_json"]) == json.loads(simulate(config, run["seed"]).to_json())
+
+
+def test_a_bad_plugins_entry_is_a_config_error_naming_it(tmp_path):
+    from swarmforage.experiments.user import load_user_experiment
+
+    toml = tmp_path / "e.toml"
+    toml.write_text('[experiment]\nname = "x"\nplugins = ["missing.py"]\n[axes]\n"comm.noise" = [1.0]\n')
+    with pytest.raises(ConfigError, match="experiment.plugins.*missing.py.*no such file"):
+        load_user_experiment(toml)
+    toml.write_text('[experiment]\nname = "x"\nplugins = "laplace.py"\n[axes]\n"comm.noise" = [1.0]\n')
+    with pytest.raises(ConfigError, match="experiment.plugins.*must be a list"):
+        load_user_experiment(toml)
+
+
+def test_run_plugin_imports_a_file_before_reading_the_flags(tmp_path, capsys):
+    from swarmforage.cli import main
+
+    (tmp_path / "laplace_run.py").write_text(LAPLACE_FILE.replace('"laplace-toml"', '"laplace-run"'))
+    args = ["--set", 'comm.noise_form="laplace-run"', "--robots", "8", "--max-time", "60", "--seed", "3"]
+    assert main(["run", *args, "--json"]) == 2  # not registered yet
+    assert "comm.noise_form" in capsys.readouterr().err
+    assert main(["run", "--plugin", str(tmp_path / "laplace_run.py"), *args, "--json"]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    config = SimConfig.from_dict({"comm": {"noise_form": "laplace-run"}, "swarm": {"n_robots": 8},
+                                  "run": {"max_time": 60.0}})
+    assert printed == json.loads(simulate(config, 3).to_json())
