@@ -20,6 +20,7 @@ from pathlib import Path
 import pytest
 
 from swarmforage import ConfigError, SimConfig, simulate, sweep
+from swarmforage.core.jit import kernel_jit
 from swarmforage.models.noise import NoiseForm, paper_variance, register_noise_form
 from swarmforage.plugins import Plugins, in_use
 
@@ -181,3 +182,42 @@ def test_run_plugin_imports_a_file_before_reading_the_flags(tmp_path, capsys):
     config = SimConfig.from_dict({"comm": {"noise_form": "laplace-run"}, "swarm": {"n_robots": 8},
                                   "run": {"max_time": 60.0}})
     assert printed == json.loads(simulate(config, 3).to_json())
+
+
+@kernel_jit(inline="always")
+def _exact_reading(k_step, xy, bcast, S, V, comm, R):
+    for i in range(S.shape[1]):
+        for k in range(S.shape[0]):
+            R[k, i] = S[k, i]
+
+
+@kernel_jit(inline="always")
+def _inverted_reading(k_step, xy, bcast, S, V, comm, R):
+    for i in range(S.shape[1]):
+        for k in range(S.shape[0]):
+            R[k, i] = -S[k, i]
+
+
+def test_a_plugin_registered_again_with_other_code_gets_its_own_engine():
+    """Editing a form or detector in a notebook and registering it again under the same name
+    must not reuse the engine compiled around the old code (it did: engines were keyed by name)."""
+    from swarmforage.controllers import get_controller
+    from swarmforage.engine.kernel import compile_engine
+    from swarmforage.models.vision import DETECTORS, DetectorModel, markov_detect
+
+    repatt, markov = get_controller("repatt"), DETECTORS["markov"]
+    exact = NoiseForm("edited-test", lambda c: (), reading=_exact_reading)
+    inverted = NoiseForm("edited-test", lambda c: (), reading=_inverted_reading)
+    assert exact.identity != inverted.identity
+    assert exact.identity == NoiseForm("edited-test", lambda c: (1.0,), reading=_exact_reading).identity
+    first, second = compile_engine(repatt, exact, markov), compile_engine(repatt, inverted, markov)
+    assert first is not second and first.run_until._uuid != second.run_until._uuid
+    assert compile_engine(repatt, exact, markov) is first  # the same code: the same engine
+    chain = DetectorModel("edited-detector", params=lambda v: (), detect=markov_detect)
+    other = DetectorModel("edited-detector", params=lambda v: (), detect=_always_seen)
+    assert compile_engine(repatt, exact, chain) is not compile_engine(repatt, exact, other)
+
+
+@kernel_jit(inline="always")
+def _always_seen(was_seen, k_robot, target, det):
+    return True

@@ -28,7 +28,6 @@ collisions, avoidance — is the engine's. All three functions are compiled with
 
 from __future__ import annotations
 
-import hashlib
 import math
 from dataclasses import dataclass, field
 from typing import Any, Callable, NamedTuple
@@ -36,7 +35,7 @@ from typing import Any, Callable, NamedTuple
 import numpy as np
 
 from ..core import rng
-from ..core.jit import kernel_jit
+from ..core.jit import digest, kernel_jit
 from ..modes import ACQUIRE, DRIVE, GOAL_NEST, HOLD, HOME, SEARCH, SILENT
 from ..engine.motion import wrap
 from ..engine.state import DELIVERED, PICKED
@@ -100,7 +99,7 @@ class Controller:
         """A digest of the compiled functions' identities and flags: two equal ones compile to the same engine."""
         parts = [str(f._uuid) for f in (self.decide, self.broadcast, self.picked)]
         parts += [str(self.uses_sound), str(self.uses_vision), str(self.may_abandon)]
-        return hashlib.sha256("|".join(parts).encode()).hexdigest()[:16]
+        return digest("|".join(parts))
 
 
 @kernel_jit(inline="always")

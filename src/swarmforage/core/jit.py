@@ -26,7 +26,7 @@ import inspect
 
 from numba import njit
 
-__all__ = ["kernel_jit", "stable_dispatcher"]
+__all__ = ["kernel_jit", "stable_dispatcher", "digest"]
 
 
 def stable_dispatcher(dispatcher, label: str | None = None):
@@ -41,6 +41,11 @@ def stable_dispatcher(dispatcher, label: str | None = None):
     if getattr(dispatcher, "_MemoMixin__uuid", None) is None:
         dispatcher._set_uuid("swarmforage:" + label)
     return dispatcher
+
+
+def digest(text: str) -> str:
+    """16 hex digits of ``sha256(text)``: the short identity of a plug-in's compiled functions."""
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def kernel_jit(fn=None, *, label: str | None = None, **options):

@@ -136,10 +136,10 @@ def compile_engine(controller, noise, detector) -> Engine:
     Built once per process and triple; numba compiles it on first call (or loads it from its
     disk cache).
     """
-    key = (controller.name, controller.identity, noise.name, detector.name)
+    key = (controller.name, controller.identity, noise.name, noise.identity, detector.name, detector.identity)
     if key not in _ENGINES:
-        _ENGINES[key] = _build(controller, noise, detector,
-                               f"{controller.name}:{controller.identity}|{noise.name}|{detector.name}")
+        _ENGINES[key] = _build(controller, noise, detector, f"{controller.name}:{controller.identity}|"
+                               f"{noise.name}:{noise.identity}|{detector.name}:{detector.identity}")
     return _ENGINES[key]
 
 
@@ -365,10 +365,11 @@ def _build(controller, noise, detector, label: str) -> Engine:
             step(st, pr, cs, cp)
         return counters[STEP]
 
-    # One cache index file per (controller, noise form): numba names it after the qualified
-    # name, and an index that mentions a controller's records can only be read where that
-    # controller is loaded.
-    prefix = f"engine_{controller.name}_{controller.identity}_{noise.name}_{detector.name}"
+    # One cache index file per (controller, noise form, detector), each with the identity of its
+    # code: numba names it after the qualified name, and an index that mentions a controller's
+    # records can only be read where that controller is loaded.
+    prefix = (f"engine_{controller.name}_{controller.identity}_{noise.name}_{noise.identity}_"
+              f"{detector.name}_{detector.identity}")
     for fn in (act_all, hear, communicate, step, run_until, sense, act, act_sense):
         fn.__qualname__ = f"{prefix}.{fn.__name__}"
     act_all = kernel_jit(act_all, inline="always", label=f"act_all[{label}]")

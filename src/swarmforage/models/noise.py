@@ -32,7 +32,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 from ..core.errors import ConfigError
-from ..core.jit import kernel_jit
+from ..core.jit import digest, kernel_jit
 from .comm import term_variance_original
 
 __all__ = ["NoiseForm", "NOISE_FORMS", "BUILT_IN", "register_noise_form", "noise_form"]
@@ -59,6 +59,13 @@ class NoiseForm:
     def gaussian(self) -> bool:
         """Whether the form is Gaussian (one aggregated draw per filter block) rather than drawn per sample."""
         return self.reading is None
+
+    @property
+    def identity(self) -> str:
+        """A digest of the compiled function's identity (its module, name and source, core/jit.py):
+        a form re-registered under the same name with other code compiles another engine."""
+        fn = self.variance if self.gaussian else self.reading
+        return digest(("variance" if self.gaussian else "reading") + ":" + str(getattr(fn, "_uuid")))  # a numba dispatcher
 
 
 @kernel_jit(inline="always")

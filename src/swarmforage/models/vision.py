@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 from ..core import rng
-from ..core.jit import kernel_jit
+from ..core.jit import digest, kernel_jit
 
 __all__ = ["DetectorPreset", "PRESETS", "stationary_p_s", "chain_next", "get_preset", "register_preset",
            "DetectorModel", "DETECTORS", "BUILT_IN", "register_detector", "detector_model", "markov_detect"]
@@ -113,6 +113,12 @@ class DetectorModel:
     detect: object
     draws: Callable = _always_draws
     config: type | None = None
+
+    @property
+    def identity(self) -> str:
+        """A digest of ``detect``'s identity (its module, name and source, core/jit.py): a model
+        re-registered under the same name with other code compiles another engine."""
+        return digest(str(getattr(self.detect, "_uuid")))  # a numba dispatcher
 
 
 #: name -> detector model; ``markov`` (the study's chain) is the default.
