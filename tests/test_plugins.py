@@ -221,3 +221,34 @@ def test_a_plugin_registered_again_with_other_code_gets_its_own_engine():
 @kernel_jit(inline="always")
 def _always_seen(was_seen, k_robot, target, det):
     return True
+
+
+def _cell(tmp_path, name: str, sign: str):
+    """A notebook cell stand-in: the module ``edited_cell`` with a reading whose helper has ``sign``."""
+    import importlib.util
+
+    path = tmp_path / f"{name}.py"
+    path.write_text("from swarmforage.core.jit import kernel_jit\n\n"
+                    f"@kernel_jit(inline='always')\ndef helper(x):\n    return {sign}x\n\n"
+                    "@kernel_jit(inline='always')\ndef reading(k_step, xy, bcast, S, V, comm, R):\n"
+                    "    for i in range(S.shape[1]):\n        for k in range(S.shape[0]):\n"
+                    "            R[k, i] = helper(S[k, i])\n")
+    spec = importlib.util.spec_from_file_location("edited_cell", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_editing_only_a_helper_changes_the_identity(tmp_path):
+    """The top-level function's own identity (module, name, source) is unchanged when only its
+    helper is edited; the code identity follows the helper."""
+    from swarmforage.controllers import get_controller
+    from swarmforage.engine.kernel import compile_engine
+    from swarmforage.models.vision import DETECTORS
+
+    before, after = _cell(tmp_path, "before", "+"), _cell(tmp_path, "after", "-")
+    assert before.reading._uuid == after.reading._uuid and before.helper._uuid != after.helper._uuid
+    old, new = (NoiseForm("helper-test", lambda c: (), reading=m.reading) for m in (before, after))
+    assert old.identity != new.identity
+    repatt, markov = get_controller("repatt"), DETECTORS["markov"]
+    assert compile_engine(repatt, old, markov) is not compile_engine(repatt, new, markov)

@@ -35,7 +35,7 @@ from typing import Any, Callable, NamedTuple
 import numpy as np
 
 from ..core import rng
-from ..core.jit import digest, kernel_jit
+from ..core.jit import code_identity, digest, kernel_jit
 from ..modes import ACQUIRE, DRIVE, GOAL_NEST, HOLD, HOME, SEARCH, SILENT
 from ..engine.motion import wrap
 from ..engine.state import DELIVERED, PICKED
@@ -97,7 +97,7 @@ class Controller:
     @property
     def identity(self) -> str:
         """A digest of the compiled functions' identities and flags: two equal ones compile to the same engine."""
-        parts = [str(f._uuid) for f in (self.decide, self.broadcast, self.picked)]
+        parts = [code_identity(self.decide, self.broadcast, self.picked)]
         parts += [str(self.uses_sound), str(self.uses_vision), str(self.may_abandon)]
         return digest("|".join(parts))
 

@@ -26,7 +26,7 @@ import inspect
 
 from numba import njit
 
-__all__ = ["kernel_jit", "stable_dispatcher", "digest"]
+__all__ = ["kernel_jit", "stable_dispatcher", "digest", "code_identity"]
 
 
 def stable_dispatcher(dispatcher, label: str | None = None):
@@ -44,8 +44,53 @@ def stable_dispatcher(dispatcher, label: str | None = None):
 
 
 def digest(text: str) -> str:
-    """16 hex digits of ``sha256(text)``: the short identity of a plug-in's compiled functions."""
+    """16 hex digits of ``sha256(text)``: a short identity."""
     return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def code_identity(*dispatchers) -> str:
+    """The identity of compiled code: of each of ``dispatchers`` and, recursively, of every
+    compiled function it names as a global or holds in a closure (its helpers), each by its
+    stable identity (module, name and source: :func:`stable_dispatcher`).
+
+    Two equal ones compile alike, so an engine is built per code identity: a plug-in whose
+    helper was edited (a notebook cell run again) gets a new engine. Remembered on each
+    dispatcher, which itself never recompiles against a redefined helper.
+    """
+    return digest("|".join(_deep_identity(d) for d in dispatchers))
+
+
+def _deep_identity(dispatcher) -> str:
+    from numba.core.dispatcher import Dispatcher
+
+    known = getattr(dispatcher, "_swarmforage_code_identity", None)
+    if known is not None:
+        return known
+    seen: set[int] = set()
+    parts: list[str] = []
+    stack = [dispatcher]
+    while stack:
+        d = stack.pop()
+        if id(d) in seen:
+            continue
+        seen.add(id(d))
+        parts.append(str(getattr(d, "_uuid")))
+        fn = d.py_func
+        codes, names = [fn.__code__], []
+        while codes:  # the function's names, and those of the code objects nested in it
+            code = codes.pop()
+            names += code.co_names
+            codes += [c for c in code.co_consts if inspect.iscode(c)]
+        refs = [fn.__globals__.get(n) for n in names]
+        for cell in fn.__closure__ or ():
+            try:
+                refs.append(cell.cell_contents)
+            except ValueError:  # an empty cell
+                pass
+        stack += [r for r in refs if isinstance(r, Dispatcher)]
+    identity = digest("|".join(sorted(parts)))
+    dispatcher._swarmforage_code_identity = identity
+    return identity
 
 
 def kernel_jit(fn=None, *, label: str | None = None, **options):

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 from ..core.errors import ConfigError
-from ..core.jit import digest, kernel_jit
+from ..core.jit import code_identity, digest, kernel_jit
 from .comm import term_variance_original
 
 __all__ = ["NoiseForm", "NOISE_FORMS", "BUILT_IN", "register_noise_form", "noise_form"]
@@ -62,10 +62,10 @@ class NoiseForm:
 
     @property
     def identity(self) -> str:
-        """A digest of the compiled function's identity (its module, name and source, core/jit.py):
-        a form re-registered under the same name with other code compiles another engine."""
-        fn = self.variance if self.gaussian else self.reading
-        return digest(("variance" if self.gaussian else "reading") + ":" + str(getattr(fn, "_uuid")))  # a numba dispatcher
+        """The identity of the compiled function and its helpers (:func:`~swarmforage.core.jit.code_identity`):
+        a form registered again under the same name with other code compiles another engine."""
+        kind = "variance" if self.gaussian else "reading"
+        return digest(kind + ":" + code_identity(self.variance if self.gaussian else self.reading))
 
 
 @kernel_jit(inline="always")

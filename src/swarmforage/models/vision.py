@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 from ..core import rng
-from ..core.jit import digest, kernel_jit
+from ..core.jit import code_identity, kernel_jit
 
 __all__ = ["DetectorPreset", "PRESETS", "stationary_p_s", "chain_next", "get_preset", "register_preset",
            "DetectorModel", "DETECTORS", "BUILT_IN", "register_detector", "detector_model", "markov_detect"]
@@ -116,9 +116,9 @@ class DetectorModel:
 
     @property
     def identity(self) -> str:
-        """A digest of ``detect``'s identity (its module, name and source, core/jit.py): a model
-        re-registered under the same name with other code compiles another engine."""
-        return digest(str(getattr(self.detect, "_uuid")))  # a numba dispatcher
+        """The identity of ``detect`` and its helpers (:func:`~swarmforage.core.jit.code_identity`): a
+        model registered again under the same name with other code compiles another engine."""
+        return code_identity(self.detect)
 
 
 #: name -> detector model; ``markov`` (the study's chain) is the default.
