@@ -11,10 +11,11 @@ a noise form or a detector defined in a notebook cell reaches the workers exactl
 custom metric does.
 
 Registering again in the worker rebuilds the same compiled functions from their Python
-source, so a run gives the same result in a worker as in the caller
-(``tests/test_plugins.py``). The command line has no caller's process to carry from: there a
-controller is named by its file (``--controller``, ``$SWARMFORAGE_CONTROLLERS``), and a
-noise form or detector is registered by that file at import (docs/extending.md).
+source, with the same identities (``core/jit.py``), so a run gives the same result in a
+worker as in the caller (``tests/test_plugins.py``). On the command line the coordinator
+imports the plug-in files first — a TOML experiment's ``[experiment] plugins``, ``run
+--plugin`` — and its sweep carries what its grid names the same way; a controller can also be
+named by its file (``--controller``, ``$SWARMFORAGE_CONTROLLERS``; docs/extending.md).
 """
 
 from __future__ import annotations
