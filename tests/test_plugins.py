@@ -252,3 +252,41 @@ def test_editing_only_a_helper_changes_the_identity(tmp_path):
     assert old.identity != new.identity
     repatt, markov = get_controller("repatt"), DETECTORS["markov"]
     assert compile_engine(repatt, old, markov) is not compile_engine(repatt, new, markov)
+
+
+def _serve_and_get(store: Path, key: str, *plugin: str):
+    """Start ``swarmforage serve`` in a fresh process (with ``--plugin`` files), GET the run's API, stop it."""
+    import re
+    import signal
+
+    import httpx
+
+    proc = subprocess.Popen([sys.executable, "-m", "swarmforage.cli", "serve", "--store", str(store), "--port", "0",
+                             *[a for p in plugin for a in ("--plugin", p)]],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "PYTHONUNBUFFERED": "1", "PYTHONPATH": str(ROOT / "src")})
+    try:
+        url = re.search(r"at (http://127\.0\.0\.1:\d+)/", proc.stdout.readline()).group(1)
+        return httpx.get(f"{url}/api/run/{key}", timeout=300)
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=30)
+
+
+def test_serve_replays_a_plugin_run_with_plugin_and_says_why_without(tmp_path):
+    from swarmforage.cli import main
+    from swarmforage.store import open_store
+
+    (tmp_path / "laplace.py").write_text(LAPLACE_FILE.replace('"laplace-toml"', '"laplace-serve"'))
+    toml = tmp_path / "e.toml"
+    toml.write_text('[experiment]\nname = "serve-test"\nreps = 1\nplugins = ["laplace.py"]\n'
+                    '[base]\nworld = { name = "One50m" }\nswarm = { n_robots = 10 }\nrun = { max_time = 60.0 }\n'
+                    'comm = { noise_form = "laplace-serve", queue = 5 }\n[axes]\n"comm.noise" = [100.0]\n')
+    store = tmp_path / "s.sqlite"
+    assert main(["experiment", str(toml), "--store", str(store), "--workers", "1"]) == 0
+    with open_store(store, readonly=True) as s:
+        (key,) = [r["run_key"] for r in s.rows()]
+    refused = _serve_and_get(store, key)
+    assert refused.status_code == 422 and "laplace-serve" in refused.json()["error"] and "--plugin" in refused.json()["error"]
+    replayed = _serve_and_get(store, key, str(tmp_path / "laplace.py"))
+    assert replayed.status_code == 200 and replayed.json()["matches"] is True

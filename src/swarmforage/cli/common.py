@@ -88,3 +88,18 @@ def require_writable_folder(what: str, path: str | os.PathLike) -> Path:
     if not os.access(probe, os.W_OK | os.X_OK):
         raise ConfigError(what, str(path), f"must be a writable folder ({probe} is read-only)")
     return p
+
+
+def add_plugin_option(p: argparse.ArgumentParser, what: str) -> None:
+    """``--plugin FILE.py|MODULE`` (repeatable): imported first for the plug-ins it registers."""
+    p.add_argument("--plugin", action="append", default=[], metavar="FILE.py|MODULE",
+                   help=f"import this file or module first, for the controllers, noise forms or detectors {what} "
+                        "(repeatable)")
+
+
+def import_plugins(specs: list[str]) -> None:
+    """Import each ``--plugin`` file or module (for its ``register_*`` calls); a bad one is a ConfigError."""
+    from ..core.imports import load_module
+
+    for spec in specs:
+        load_module(spec, "--plugin", "swarmforage_plugins")

@@ -9,7 +9,7 @@ import time
 
 from ..config import ConfigError, SimConfig, parse_comm, parse_gains
 from ..worlds import WORLDS
-from .common import add_world_options, refuse_overwriting_inputs, world_from_args
+from .common import add_plugin_option, add_world_options, import_plugins, refuse_overwriting_inputs, world_from_args
 
 
 def register(sub) -> None:
@@ -44,9 +44,7 @@ def register(sub) -> None:
 def add_config_options(p: argparse.ArgumentParser) -> None:
     """Flags that describe one simulation; each overrides ``--config`` and the profile."""
     p.add_argument("--config", metavar="TOML", default=None, help="start from this config file")
-    p.add_argument("--plugin", action="append", default=[], metavar="FILE.py|MODULE",
-                   help="import this file or module first, for the controllers, noise forms or detectors it "
-                        "registers (repeatable)")
+    add_plugin_option(p, "the flags name")
     p.add_argument("--profile", choices=("paper", "original"), default=None, help="switch set of SPEC §9 (default paper)")
     add_world_options(p, default=None)
     p.add_argument("--controller", default=None, metavar="NAME|FILE.py:NAME",
@@ -74,10 +72,7 @@ def _parse_value(text: str):
 
 def config_from_args(args: argparse.Namespace) -> SimConfig:
     """The :class:`SimConfig` the flags describe: config file or profile, then each given flag."""
-    from ..core.imports import load_module
-
-    for plugin in args.plugin:
-        load_module(plugin, "--plugin", "swarmforage_plugins")
+    import_plugins(args.plugin)
     if args.config:
         data = SimConfig.from_toml(args.config).to_dict()
         if args.profile:

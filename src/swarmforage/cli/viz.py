@@ -18,7 +18,7 @@ from pathlib import Path
 from ..config import ConfigError
 from ..worlds import WORLDS
 from . import UsageError
-from .common import world_from_args
+from .common import add_plugin_option, import_plugins, world_from_args
 
 
 def register(subparsers) -> None:
@@ -61,6 +61,7 @@ def register(subparsers) -> None:
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1; localhost only)")
     p.add_argument("--record-every", type=float, default=0.5, metavar="S",
                    help="replay recording interval, simulated s (default 0.5)")
+    add_plugin_option(p, "the stored runs name")
     p.set_defaults(handler=_serve)
 
 
@@ -88,6 +89,7 @@ def _serve(args: argparse.Namespace) -> int:
         raise UsageError(f"--port {args.port}: must be in [0, 65535]")
     if not args.record_every > 0:
         raise UsageError(f"--record-every {args.record_every}: must be > 0 simulated seconds")
+    import_plugins(args.plugin)
     serve(args.store, host=args.host, port=args.port, record_every=args.record_every,
           announce=lambda line: print(line, flush=True))
     return 0

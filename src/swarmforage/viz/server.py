@@ -98,8 +98,9 @@ def _stored_config(run: StoredRun) -> SimConfig | None:
     if isinstance(cfg, dict):
         try:
             return SimConfig.from_dict(cfg)
-        except ConfigError:
-            return None
+        except ConfigError as exc:
+            raise Refused(422, f"run {run.run_key}: its stored configuration cannot be read here ({exc}); if it names a "
+                               "plug-in, start swarmforage serve with --plugin FILE.py") from None
     return None
 
 
