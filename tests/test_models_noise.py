@@ -4,13 +4,14 @@ a non-Gaussian one is drawn per sample (checked against a plain reference step b
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from swarmforage import ConfigError, SimConfig, Simulation, simulate
 from swarmforage.core import rng
-from swarmforage.core.jit import kernel_jit
+from swarmforage.core.imports import load_module
 from swarmforage.models.noise import NOISE_FORMS, NoiseForm, paper_variance, register_noise_form
 
 
@@ -37,26 +38,10 @@ def test_unknown_noise_form_is_a_config_error():
 
 
 # --------------------------------------------------------------------------- non-Gaussian forms
-@kernel_jit(inline="always")
-def laplace_reading(k_step, xy, bcast, S, V, comm, R):
-    """Each step's sum read with Laplace noise of the paper form's variance ``(c·x)²·V`` (``comm.noise = ((c·x)²,)``).
-
-    A unit-variance Laplace draw by inverting its CDF: ``z = −sgn(u)·ln(1 − 2|u|)/√2``, ``u ~ U[−½, ½)``.
-    """
-    coef = comm.noise[0]
-    for i in range(S.shape[1]):
-        kr = rng.robot_key(k_step, i)
-        for k in range(2):
-            R[k, i] = S[k, i] + math.sqrt(coef * V[k, i]) * _unit_laplace(rng.uniform(kr, rng.NOISE_SAMPLE, k))
-
-
-@kernel_jit(inline="always")
-def _unit_laplace(u01):
-    u = u01 - 0.5
-    return -math.copysign(math.log(max(1.0 - 2.0 * abs(u), 1e-300)), u) / math.sqrt(2.0)
-
-
-LAPLACE = NoiseForm("laplace", lambda c: ((c.noise_rel_std * c.noise) ** 2,), reading=laplace_reading)
+# the plug-in file of examples/plugins: Laplace noise of the paper form's variance, per sample
+_EXAMPLE = load_module(str(Path(__file__).resolve().parents[1] / "examples" / "plugins" / "laplace.py"),
+                       "--plugin", "swarmforage_plugins")[0]
+LAPLACE, laplace_reading, _unit_laplace = _EXAMPLE.LAPLACE, _EXAMPLE.laplace_reading, _EXAMPLE.unit_laplace
 
 
 def _laplace_config(**comm):

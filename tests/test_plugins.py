@@ -20,16 +20,23 @@ from pathlib import Path
 import pytest
 
 from swarmforage import ConfigError, SimConfig, simulate, sweep
+from swarmforage.core.imports import load_module
 from swarmforage.core.jit import kernel_jit
 from swarmforage.models.noise import NoiseForm, paper_variance, register_noise_form
 from swarmforage.plugins import Plugins, in_use
 
 from .test_controllers import SteadyConfig, SteadyParams, steady_decide
+from .test_models_vision import MemorylessConfig, memoryless_detect
 
 ROOT = Path(__file__).resolve().parents[1]
 
-# the controller of tests/test_controllers.py, defined again in the script's __main__
-STEADY = "\n\n".join(inspect.getsource(o) for o in (SteadyConfig, SteadyParams, steady_decide.py_func))
+# plug-ins of this suite and of examples/, defined again in the script's __main__: the example's
+# Laplace form, tests/test_models_vision.py's memoryless detector, tests/test_controllers.py's controller
+_EXAMPLE_FORM = ROOT / "examples" / "plugins" / "laplace.py"
+_LAPLACE = load_module(str(_EXAMPLE_FORM), "--plugin", "swarmforage_plugins")[0]
+DEFINITIONS = "\n\n".join(inspect.getsource(o) for o in (
+    _LAPLACE.unit_laplace.py_func, _LAPLACE.laplace_reading.py_func, MemorylessConfig, memoryless_detect.py_func,
+    SteadyConfig, SteadyParams, steady_decide.py_func))
 
 SCRIPT = '''
 import json, math, sys
@@ -47,32 +54,8 @@ from swarmforage.models.vision import DetectorModel, register_detector
 from swarmforage.modes import DRIVE, SEARCH
 
 
-@kernel_jit(inline="always")
-def unit_laplace(u01):
-    u = u01 - 0.5
-    return -math.copysign(1.0, u) * math.log(1.0 - 2.0 * abs(u)) / math.sqrt(2.0)
+''' + DEFINITIONS + '''
 
-
-@kernel_jit(inline="always")
-def laplace_reading(k_step, xy, bcast, S, V, comm, R):
-    coef = comm.noise[0]
-    for i in range(S.shape[1]):
-        kr = rng.robot_key(k_step, i)
-        for k in range(S.shape[0]):
-            R[k, i] = S[k, i] + math.sqrt(coef * V[k, i]) * unit_laplace(rng.uniform(kr, rng.NOISE_SAMPLE, k))
-
-
-@dataclass(frozen=True)
-class MemorylessConfig:
-    p_detect: float = 0.5
-
-
-@kernel_jit(inline="always")
-def memoryless_detect(was_seen, k_robot, target, det):
-    return rng.uniform(k_robot, rng.VISION, target) < det[0]
-
-
-''' + STEADY + '''
 
 if __name__ == "__main__":
     register_controller(Controller(name="steady", config=SteadyConfig, decide=steady_decide,
@@ -130,32 +113,25 @@ def test_a_plugin_that_cannot_travel_is_a_clear_error_before_any_run(tmp_path):
     assert not store.exists()  # nothing started, nothing written
 
 
-LAPLACE_FILE = SCRIPT[:SCRIPT.index("@dataclass")] + '''
-register_noise_form(NoiseForm("laplace-toml", lambda c: ((c.noise_rel_std * c.noise) ** 2,), reading=laplace_reading))
-'''
-
-
-def test_a_toml_experiment_imports_its_plugins_and_its_workers_get_them(tmp_path):
-    """``experiment.plugins`` (a file beside the TOML) registers a noise form the base names;
-    two workers run the grid, and each stored run equals the run done here."""
+def test_the_example_toml_experiment_imports_its_plugin_and_its_workers_get_it(tmp_path):
+    """examples/plugins/noise_forms.toml (``plugins = ["laplace.py"]``, beside it) on two workers:
+    every stored run equals the run done here, and the two forms differ."""
     from swarmforage.cli import main
     from swarmforage.store import open_store
 
-    (tmp_path / "laplace.py").write_text(LAPLACE_FILE)
-    toml = tmp_path / "e.toml"
-    toml.write_text('[experiment]\nname = "plugin-test"\nreps = 2\nplugins = ["laplace.py"]\n'
-                    '[base]\nworld = { name = "One50m" }\nswarm = { n_robots = 10 }\nrun = { max_time = 120.0 }\n'
-                    'comm = { noise_form = "laplace-toml", queue = 5 }\n'
-                    '[axes]\n"comm.noise" = [50.0, 100.0]\n')
     store = tmp_path / "s.sqlite"
-    assert main(["experiment", str(toml), "--store", str(store), "--workers", "2"]) == 0
+    toml = ROOT / "examples" / "plugins" / "noise_forms.toml"
+    assert main(["experiment", str(toml), "--quick", "--store", str(store), "--workers", "2"]) == 0
     with open_store(store, readonly=True) as s:
         runs = list(s.rows())
-    assert len(runs) == 4
+    assert sorted(json.loads(r["config_json"])["comm"]["noise_form"] for r in runs) == ["laplace"] * 4 + ["paper"] * 4
     for run in runs:
         config = SimConfig.from_dict(json.loads(run["config_json"]))
-        assert config.comm.noise_form == "laplace-toml"
         assert json.loads(run["result_json"]) == json.loads(simulate(config, run["seed"]).to_json())
+    by_form = {}
+    for run in runs:
+        by_form.setdefault(json.loads(run["config_json"])["comm"]["noise_form"], set()).add(run["result_json"])
+    assert not by_form["paper"] & by_form["laplace"]
 
 
 def test_a_bad_plugins_entry_is_a_config_error_naming_it(tmp_path):
@@ -170,18 +146,18 @@ def test_a_bad_plugins_entry_is_a_config_error_naming_it(tmp_path):
         load_user_experiment(toml)
 
 
-def test_run_plugin_imports_a_file_before_reading_the_flags(tmp_path, capsys):
-    from swarmforage.cli import main
-
-    (tmp_path / "laplace_run.py").write_text(LAPLACE_FILE.replace('"laplace-toml"', '"laplace-run"'))
-    args = ["--set", 'comm.noise_form="laplace-run"', "--robots", "8", "--max-time", "60", "--seed", "3"]
-    assert main(["run", *args, "--json"]) == 2  # not registered yet
-    assert "comm.noise_form" in capsys.readouterr().err
-    assert main(["run", "--plugin", str(tmp_path / "laplace_run.py"), *args, "--json"]) == 0
-    printed = json.loads(capsys.readouterr().out)
-    config = SimConfig.from_dict({"comm": {"noise_form": "laplace-run"}, "swarm": {"n_robots": 8},
+def test_run_plugin_imports_a_file_before_reading_the_flags():
+    args = [sys.executable, "-m", "swarmforage.cli", "run", "--set", 'comm.noise_form="laplace"', "--robots", "8",
+            "--max-time", "60", "--seed", "3", "--json"]
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    without = subprocess.run(args, env=env, capture_output=True, text=True, timeout=300)
+    assert without.returncode == 2 and "comm.noise_form" in without.stderr
+    with_it = subprocess.run(args + ["--plugin", str(_EXAMPLE_FORM)], env=env, capture_output=True, text=True,
+                             timeout=300)
+    assert with_it.returncode == 0, with_it.stderr[-2000:]
+    config = SimConfig.from_dict({"comm": {"noise_form": "laplace"}, "swarm": {"n_robots": 8},
                                   "run": {"max_time": 60.0}})
-    assert printed == json.loads(simulate(config, 3).to_json())
+    assert json.loads(with_it.stdout) == json.loads(simulate(config, 3).to_json())
 
 
 @kernel_jit(inline="always")
@@ -277,16 +253,15 @@ def test_serve_replays_a_plugin_run_with_plugin_and_says_why_without(tmp_path):
     from swarmforage.cli import main
     from swarmforage.store import open_store
 
-    (tmp_path / "laplace.py").write_text(LAPLACE_FILE.replace('"laplace-toml"', '"laplace-serve"'))
     toml = tmp_path / "e.toml"
-    toml.write_text('[experiment]\nname = "serve-test"\nreps = 1\nplugins = ["laplace.py"]\n'
+    toml.write_text(f'[experiment]\nname = "serve-test"\nreps = 1\nplugins = ["{_EXAMPLE_FORM}"]\n'
                     '[base]\nworld = { name = "One50m" }\nswarm = { n_robots = 10 }\nrun = { max_time = 60.0 }\n'
-                    'comm = { noise_form = "laplace-serve", queue = 5 }\n[axes]\n"comm.noise" = [100.0]\n')
+                    'comm = { noise_form = "laplace", queue = 5 }\n[axes]\n"comm.noise" = [100.0]\n')
     store = tmp_path / "s.sqlite"
     assert main(["experiment", str(toml), "--store", str(store), "--workers", "1"]) == 0
     with open_store(store, readonly=True) as s:
         (key,) = [r["run_key"] for r in s.rows()]
     refused = _serve_and_get(store, key)
-    assert refused.status_code == 422 and "laplace-serve" in refused.json()["error"] and "--plugin" in refused.json()["error"]
-    replayed = _serve_and_get(store, key, str(tmp_path / "laplace.py"))
+    assert refused.status_code == 422 and "'laplace'" in refused.json()["error"] and "--plugin" in refused.json()["error"]
+    replayed = _serve_and_get(store, key, str(_EXAMPLE_FORM))
     assert replayed.status_code == 200 and replayed.json()["matches"] is True
