@@ -265,3 +265,15 @@ def test_serve_replays_a_plugin_run_with_plugin_and_says_why_without(tmp_path):
     assert refused.status_code == 422 and "'laplace'" in refused.json()["error"] and "--plugin" in refused.json()["error"]
     replayed = _serve_and_get(store, key, str(_EXAMPLE_FORM))
     assert replayed.status_code == 200 and replayed.json()["matches"] is True
+
+
+def test_a_worker_takes_the_callers_version_of_a_plugin_it_already_holds():
+    """A long-lived worker holding an older version (same name) of a carried form ends up with the carried one."""
+    from swarmforage.models.noise import NOISE_FORMS
+    from swarmforage.plugins import register
+
+    old = NoiseForm("versioned-test", lambda c: (1.0,), paper_variance)
+    new = NoiseForm("versioned-test", lambda c: (2.0,), paper_variance)
+    register_noise_form(old)
+    register(Plugins(noise_forms=(new,)))
+    assert NOISE_FORMS["versioned-test"] is new

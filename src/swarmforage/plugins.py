@@ -67,17 +67,19 @@ def in_use(configs: Iterable[Mapping[str, Any]]) -> Plugins:
 
 
 def register(plugins: Plugins) -> None:
-    """Register each of ``plugins`` whose name this process does not know yet (in a worker)."""
-    from .controllers import CONTROLLERS, register_controller
-    from .models.noise import NOISE_FORMS, register_noise_form
-    from .models.vision import DETECTORS, register_detector
+    """Register each of ``plugins`` in this process (a worker), replacing one of the same name.
+
+    The caller's version wins: a long-lived worker (a Dask cluster kept between sweeps) may
+    hold an older version of a plug-in edited since, and the engine is keyed by the code's
+    identity (:mod:`swarmforage.core.jit`), so the new version compiles its own engine.
+    """
+    from .controllers import register_controller
+    from .models.noise import register_noise_form
+    from .models.vision import register_detector
 
     for controller in plugins.controllers:
-        if controller.name not in CONTROLLERS:
-            register_controller(controller)
+        register_controller(controller)
     for form in plugins.noise_forms:
-        if form.name not in NOISE_FORMS:
-            register_noise_form(form)
+        register_noise_form(form)
     for model in plugins.detectors:
-        if model.name not in DETECTORS:
-            register_detector(model)
+        register_detector(model)
