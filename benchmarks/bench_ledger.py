@@ -13,7 +13,7 @@ t_end — so the packer sees results of the real shape and entropy. Then it prin
 
 - bytes per run (file size / runs) and the file size;
 - the wall time of ``swarmforage table gains --store LEDGER`` (a fresh process, as a user
-  runs it: open, read, rank, print).
+  runs it: open, read, rank, print), and the time to read one run by its key.
 
 Packing is about 2 ms a run, but redrawing 540,000 results in Python would take hours, so
 the first ``--packed`` runs (default 20,000) go through :meth:`Store.add` and the rest reuse
@@ -188,6 +188,13 @@ def main(argv=None) -> None:
         print(proc.stderr, file=sys.stderr)
     print(f"swarmforage table gains on {n} runs: {took:.1f} s (exit {proc.returncode}, "
           f"{len(proc.stdout.splitlines())} lines)")
+    with open_store(path, readonly=True) as st:
+        key = max(st.keys())  # any stored run; what the ledger browser reads to replay one
+        t0 = time.monotonic()
+        found = st.run(key)
+        took = time.monotonic() - t0
+    print(f"one run by key (Store.run, a replay in swarmforage serve) among {n} runs: {took:.2f} s"
+          f"{'' if found is not None else ' (not found!)'}")
     if tmp is not None and not args.keep:
         tmp.cleanup()
 

@@ -61,6 +61,8 @@ def test_sweep_collects_and_computes_metrics_in_spawned_workers(tmp_path, metric
     with open_store(store, readonly=True) as s:
         assert s.collected().drop(columns=["experiment"]).equals(collected.drop(columns=["experiment"]))
         assert set(s.metrics()) == set(runs["run_key"])
+        for whole in s.runs(s.experiments()[0], with_results=True):  # one run by key carries its metrics too
+            assert s.run(whole.run_key) == whole and whole.metrics is not None
         frame = s.to_pandas()
     assert sorted(frame["mean_distance"]) == sorted(runs["mean_distance"])
 

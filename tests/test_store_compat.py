@@ -201,3 +201,17 @@ def test_one_process_cannot_open_two_writers(tmp_path):
         with pytest.raises(ConfigError, match="another swarmforage process"):
             open_store(path)
     open_store(path).close()  # released on close
+
+
+def test_one_run_by_key_equals_its_row_of_the_experiment_in_both_schemas(v1_ledger, tmp_path):
+    """``Store.run(key)`` (what the ledger browser replays) reads one run: the same record as
+    ``runs(experiment, with_results=True)`` gives for it, in a v1 ledger and its v2 conversion;
+    ``None`` for a key not stored."""
+    new = tmp_path / "v2.sqlite"
+    convert_ledger(v1_ledger, new)
+    for path in (v1_ledger, new):
+        with open_store(path, readonly=True) as st:
+            for experiment in st.experiments():
+                for whole in st.runs(experiment, with_results=True):
+                    assert st.run(whole.run_key) == whole
+            assert st.run("0" * 64) is None

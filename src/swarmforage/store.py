@@ -427,9 +427,13 @@ class Store:
         return dict(self._con.execute("SELECT layout, layout_json FROM layouts"))
 
     @staticmethod
-    def _result_json(layouts: dict[int, str], layout: int | None, blob: bytes, context: dict[str, Any]) -> str:
+    def _result_json(layouts: dict[int, str], config: dict[str, Any], t_90, t_end, censored, seed: int, version: str,
+                     layout: int | None, blob: bytes) -> str:
+        """A run's result JSON from its packed ``blob`` and the run's own columns (result_packing)."""
         if layout is None:
             return decompress_text(blob)
+        context = {"t_90": t_90, "t_end": t_end, "censored": bool(censored), "seed": seed, "version": version,
+                   "config": config}
         return unpack(layouts[layout], blob, context)
 
     def runs(self, experiment: str, with_results: bool = False) -> list[StoredRun]:
@@ -449,14 +453,33 @@ class Store:
             if with_results:
                 if row[1] not in parsed:
                     parsed[row[1]] = json.loads(config_json)
-                context = {"t_90": row[4], "t_end": row[5], "censored": bool(row[6]), "seed": row[3],
-                           "version": row[7], "config": parsed[row[1]]}
-                result = json.loads(self._result_json(layouts, row[8], row[9], context))
+                result = json.loads(self._result_json(layouts, parsed[row[1]], row[4], row[5], row[6], row[3],
+                                                      row[7], row[8], row[9]))
             run_key = key(row[0], row[3])
             out.append(StoredRun(run_key, experiment, labels[row[1]], row[2], row[3], config_key, row[4],
                                  row[5], bool(row[6]), result, metrics.get(run_key)))
         out.sort(key=lambda r: r.run_key)
         return out
+
+    def run(self, run_key: str) -> StoredRun | None:
+        """The stored run ``run_key`` with its result, or ``None``: reads and unpacks that one result only
+        (finding it hashes each run's key from its configuration and seed, as :meth:`keys` does)."""
+        points = self._point_rows(None)
+        for rowid, stored, point, seed in self._con.execute("SELECT rowid, run_key, point, seed FROM runs"):
+            if points[point][4](stored, seed) == run_key:
+                break
+        else:
+            return None
+        point, rep, seed, t90, tend, cens, version, layout, blob = self._con.execute(
+            "SELECT point, rep, seed, t_90, t_end, censored, code_version, layout, result FROM runs WHERE rowid = ?",
+            (rowid,)).fetchone()
+        experiment, labels, config_key, config_json, _ = points[point]
+        result = json.loads(self._result_json(self._all_layouts(), json.loads(config_json), t90, tend, cens, seed,
+                                              version, layout, blob))
+        metrics = dict(self._con.execute("SELECT name, value FROM metrics WHERE run_key = ? ORDER BY name",
+                                         (run_key,))) if self._has_table("metrics") else {}
+        return StoredRun(run_key, experiment, json.loads(labels), rep, seed, config_key, t90, tend, bool(cens), result,
+                         metrics or None)
 
     def rows(self, experiment: str | None = None) -> Iterator[dict[str, Any]]:
         """Runs as dicts of :data:`RUN_COLUMNS` (for export; version 1's row exactly), ordered by ``run_key``."""
@@ -475,12 +498,10 @@ class Store:
                 exp, labels, ck, cj, _ = points[point]
                 if point not in parsed:
                     parsed[point] = json.loads(cj)
-                context = {"t_90": t90, "t_end": tend, "censored": bool(cens), "seed": seed, "version": version,
-                           "config": parsed[point]}
+                result_json = self._result_json(layouts, parsed[point], t90, tend, cens, seed, version, layout, blob)
                 yield {"run_key": key, "experiment": exp, "labels_json": labels, "rep": rep, "config_key": ck,
                        "config_json": cj, "seed": seed, "t_90": t90, "t_end": tend, "censored": cens,
-                       "result_json": self._result_json(layouts, layout, blob, context), "code_version": version,
-                       "finished_at": _time_out(fin)}
+                       "result_json": result_json, "code_version": version, "finished_at": _time_out(fin)}
 
     def meta(self) -> dict[str, str]:
         return dict(self._con.execute("SELECT key, value FROM meta"))
@@ -558,13 +579,20 @@ class _StoreV1(Store):
         return [e for (e,) in self._con.execute("SELECT DISTINCT experiment FROM runs ORDER BY experiment")]
 
     def runs(self, experiment: str, with_results: bool = False) -> list[StoredRun]:
+        return self._runs_where("experiment = ?", (experiment,), with_results)
+
+    def _runs_where(self, where: str, args: tuple, with_results: bool) -> list[StoredRun]:
         cols = "run_key, experiment, labels_json, rep, seed, config_key, t_90, t_end, censored"
         if with_results:
             cols += ", result_json"
-        cur = self._con.execute(f"SELECT {cols} FROM runs WHERE experiment = ? ORDER BY run_key", (experiment,))
+        cur = self._con.execute(f"SELECT {cols} FROM runs WHERE {where} ORDER BY run_key", args)
         return [StoredRun(run_key=row[0], experiment=row[1], labels=json.loads(row[2]), rep=row[3], seed=row[4],
                           config_key=row[5], t_90=row[6], t_end=row[7], censored=bool(row[8]),
                           result=json.loads(row[9]) if with_results else None) for row in cur]
+
+    def run(self, run_key: str) -> StoredRun | None:
+        found = [r for r in self._runs_where("run_key = ?", (run_key,), True)]
+        return found[0] if found else None
 
     def _has_table(self, name: str) -> bool:
         return False  # version 1 has neither collected data nor metrics

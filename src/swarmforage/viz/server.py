@@ -153,7 +153,7 @@ class _Ledger:
 
     def experiments(self) -> list[tuple[str, int]]:
         with open_store(self.path, readonly=True) as st:
-            return [(e, len(st.runs(e))) for e in st.experiments()]
+            return [(e, st.count(e)) for e in st.experiments()]
 
     def runs(self, experiment: str, with_results: bool = False) -> list[StoredRun]:
         with open_store(self.path, readonly=True) as st:
@@ -165,13 +165,10 @@ class _Ledger:
         if not _KEY.fullmatch(key):
             raise Refused(400, "a run key is 64 lowercase hex digits")
         with open_store(self.path, readonly=True) as st:
-            # find the run's experiment from the light rows, then read the results of that experiment only
-            home = next((e for e in st.experiments() if any(r.run_key == key for r in st.runs(e))), None)
-            if home is not None:
-                for r in st.runs(home, with_results=True):
-                    if r.run_key == key:
-                        return r
-        raise Refused(404, f"run {key} is not in this ledger")
+            run = st.run(key)  # that run's result only, not its experiment's
+        if run is None:
+            raise Refused(404, f"run {key} is not in this ledger")
+        return run
 
 
 def _label_text(v: Any) -> str:
