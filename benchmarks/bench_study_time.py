@@ -30,7 +30,9 @@ runs in grid order, so finish it before reading its time).
 
 ``--record`` also writes the figures as JSON to
 ``src/swarmforage/experiments/study_time.json`` (or PATH), which the ``reproduce`` report
-shows under "How long it took".
+shows under "How long it took". It replaces the rows of the experiments measured now and keeps
+the others (so a full-size vision-foraging read back with ``--timestamps --record`` takes the
+place of its projection); each row says the code version and date it was measured at.
 
 This takes hours of the machine's cores; run it when nothing else does, e.g.
 ``nohup .venv/bin/python benchmarks/bench_study_time.py --ledger study.sqlite > study_time.txt &``.
@@ -79,21 +81,48 @@ def _from_timestamps(args) -> None:
     print(f"from the timestamps of {args.ledger} (gaps over {args.pause:g} s are pauses)")
     print(f"{'experiment':<18}{'runs':>9}{'wall time':>14}{'runs/s':>9}  note")
     total = 0.0
+    rows = []
     for name in [n.strip() for n in args.experiments.split(",") if n.strip()]:
         stamps = sorted(t for (t,) in db.execute(
             "select r.finished_at from runs r join points p using (point) where p.experiment = ?", (name,)))
         if len(stamps) < 2:
             print(f"{name:<18}{len(stamps):>9}  (too few stored runs)")
             continue
-        active = sum(g for g in (b - a for a, b in zip(stamps, stamps[1:])) if g <= args.pause * 1000) / 1000
+        gaps = [b - a for a, b in zip(stamps, stamps[1:])]
+        active = sum(g for g in gaps if g <= args.pause * 1000) / 1000
+        sittings = 1 + sum(g > args.pause * 1000 for g in gaps)
         full = len(get(name).specs(GridOptions(profile=args.profile)))
         rate = len(stamps) / active
-        took, note = active, ""
+        took, note = active, f"full size over {sittings} sitting(s), from the ledger's timestamps"
         if len(stamps) < full:
             took, note = full / rate, f"{len(stamps)} of {full} stored; projected"
         total += took
+        rows.append({"experiment": name, "runs": full, "wall_s": round(took, 1), "runs_per_s": round(rate, 3),
+                     "note": note})
         print(f"{name:<18}{full:>9}{took / 60:>10.1f} min{rate:>9.2f}  {note}", flush=True)
     print(f"{'total':<18}{'':>9}{total / 60:>10.1f} min ({total / 3600:.2f} h)")
+    return rows
+
+
+def _record(path: Path, rows: list[dict], args) -> None:
+    """Write ``rows`` into the record at ``path``: replacing those experiments' rows, keeping the others."""
+    import datetime
+    import json
+
+    from swarmforage.version import code_version
+
+    measured = {"measured": datetime.date.today().isoformat(), "version": code_version()}
+    try:
+        record = json.loads(path.read_text())
+    except (OSError, ValueError):
+        record = {"rows": []}
+    new = {row["experiment"]: {**row, **measured} for row in rows}
+    kept = [new.pop(row["experiment"], row) for row in record["rows"]]
+    record.update({"date": measured["measured"], "version": measured["version"], "cores": os.cpu_count(),
+                   "workers": args.workers, "profile": args.profile, "rows": kept + list(new.values())})
+    record["total_s"] = round(sum(row["wall_s"] for row in record["rows"]), 1)
+    path.write_text(json.dumps(record, indent=1) + "\n")
+    print(f"recorded in {path}")
 
 
 def main(argv=None) -> None:
@@ -120,7 +149,9 @@ def main(argv=None) -> None:
           f"ledger {args.ledger}")
     print(f"{'experiment':<18}{'runs':>9}{'wall time':>14}{'runs/s':>9}  note")
     if args.timestamps:
-        _from_timestamps(args)
+        rows = _from_timestamps(args)
+        if args.record is not None:
+            _record(args.record, rows, args)
         return
     shares = {"gains": args.gains_share}
     for item in filter(None, (x.strip() for x in args.share.split(","))):
@@ -151,17 +182,9 @@ def main(argv=None) -> None:
         rows.append({"experiment": name, "runs": runs, "wall_s": round(took, 1), "runs_per_s": round(rate, 3),
                      "note": note})
         print(f"{name:<18}{runs:>9}{took / 60:>10.1f} min{rate:>9.2f}  {note}", flush=True)
-    if args.record is not None:
-        import datetime
-        import json
-
-        from swarmforage.version import code_version
-
-        record = {"date": datetime.date.today().isoformat(), "version": code_version(), "cores": os.cpu_count(),
-                  "workers": args.workers, "profile": args.profile, "total_s": round(total, 1), "rows": rows}
-        args.record.write_text(json.dumps(record, indent=1) + "\n")
-        print(f"recorded in {args.record}")
     print(f"{'total':<18}{'':>9}{total / 60:>10.1f} min ({total / 3600:.2f} h)")
+    if args.record is not None:
+        _record(args.record, rows, args)
 
 
 if __name__ == "__main__":
