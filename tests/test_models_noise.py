@@ -32,6 +32,15 @@ def test_a_registered_noise_form_is_used_at_its_one_place():
     assert mine.robot_distance.tobytes() != other.robot_distance.tobytes()
 
 
+def test_a_built_in_form_cannot_be_replaced():
+    with pytest.raises(ConfigError, match="comm.noise_form = 'paper': is a built-in noise form"):
+        register_noise_form(NoiseForm("paper", lambda c: (0.0,), paper_variance))
+    comm = SimConfig().comm
+    assert NOISE_FORMS["paper"].params(comm) == ((comm.noise_rel_std * comm.noise) ** 2,)  # still the study's
+    with pytest.raises(ConfigError, match="NoiseForm"):
+        register_noise_form("laplace")
+
+
 def test_unknown_noise_form_is_a_config_error():
     with pytest.raises(ConfigError, match="comm.noise_form"):
         SimConfig().replace(comm={"noise_form": "pink"})

@@ -96,9 +96,14 @@ BUILT_IN: tuple[str, ...] = tuple(NOISE_FORMS)
 
 
 def register_noise_form(form: NoiseForm) -> None:
-    """Add a noise form for this process (its name becomes a valid ``comm.noise_form``)."""
+    """Add a noise form for this process (its name becomes a valid ``comm.noise_form``); a built-in
+    form's name is refused (the study's runs depend on them)."""
     from .. import config
 
+    if not isinstance(form, NoiseForm):
+        raise ConfigError("noise form", type(form).__name__, "must be a swarmforage.models.noise.NoiseForm")
+    if form.name in BUILT_IN and NOISE_FORMS[form.name] is not form:
+        raise ConfigError("comm.noise_form", form.name, "is a built-in noise form; choose another name")
     NOISE_FORMS[form.name] = form
     if form.name not in config.NOISE_FORMS:
         config.NOISE_FORMS = config.NOISE_FORMS + (form.name,)
