@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import json
 import math
 import sys
 import tempfile
@@ -158,18 +157,17 @@ def sweep(base: SimConfig, axes: Mapping[str, list], reps: int = 3, *, workers: 
     from .collect import as_collect
     from .experiments.runners import SimulationWithExtras
     from .metrics import METRICS, get_metric
-    from .plugins import in_use
+    from .plugins import named_by
 
     collect = as_collect(collect)
     metric_names = list(METRICS) if metrics is None else [metrics] if isinstance(metrics, str) else list(metrics)
     functions = [(m, get_metric(m)) for m in metric_names]
     experiment = user_experiment({"experiment": {"name": name, "reps": reps}, "base": base.to_dict(),
                                   "axes": {k: list(v) for k, v in axes.items()}}, source="sweep()")
+    if collect is not None or functions:
+        experiment = dataclasses.replace(experiment, run=SimulationWithExtras(collect, functions, named_by(base, axes)))
     options = GridOptions(max_time=max_time)
     specs = experiment.specs(options)
-    if collect is not None or functions:
-        plugins = in_use(json.loads(s.config_json) for s in specs)
-        experiment = dataclasses.replace(experiment, run=SimulationWithExtras(collect, functions, plugins))
     runner = make_executor(executor, workers, scheduler)
     with contextlib.ExitStack() as stack:
         if store is None:

@@ -2,7 +2,7 @@
 
 A sweep's workers are fresh processes (spawned, or Dask workers) that know only the
 built-in controllers, noise forms and detector models. :func:`swarmforage.sweep` finds the
-plug-ins registered in the calling process that its runs name (:func:`in_use`: a
+plug-ins registered in the calling process that its grid names (:func:`named_by`: a
 ``controller.kind``, ``comm.noise_form`` or ``vision.detector`` that is not built in),
 packs them with its run function (cloudpickle; a function defined in a notebook, a script
 or a file loaded by path travels by value, one in an importable module by reference), and
@@ -23,7 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Iterable, Mapping
 
-__all__ = ["Plugins", "in_use", "register"]
+__all__ = ["Plugins", "in_use", "named_by", "register"]
 
 
 @dataclass(frozen=True)
@@ -64,6 +64,24 @@ def in_use(configs: Iterable[Mapping[str, Any]]) -> Plugins:
         controllers=tuple(CONTROLLERS[k] for k in sorted(kinds - set(BUILT_IN_CONTROLLERS)) if k in CONTROLLERS),
         noise_forms=tuple(NOISE_FORMS[f] for f in sorted(forms - set(BUILT_IN_FORMS)) if f in NOISE_FORMS),
         detectors=tuple(DETECTORS[d] for d in sorted(detectors - set(BUILT_IN_DETECTORS)) if d in DETECTORS))
+
+
+def named_by(base, axes: Mapping[str, Iterable[Any]]) -> Plugins:
+    """The registered plug-ins a grid names: those of the ``base`` :class:`~swarmforage.config.SimConfig`
+    and those each axis value sets (an ``algorithm`` label through its overrides); names are
+    per axis, so the grid's product need not be built."""
+    from .config import legacy_gains
+    from .experiments.algorithms import algorithm_overrides
+
+    configs: list[Mapping[str, Any]] = [base.to_dict()]
+    for axis, values in axes.items():
+        for value in values:
+            if axis == "algorithm":
+                configs.append(algorithm_overrides(value, legacy_gains(base.controller)))
+            elif "." in axis:
+                section, fld = axis.split(".", 1)
+                configs.append({section: {fld: value}})
+    return in_use(configs)
 
 
 def register(plugins: Plugins) -> None:

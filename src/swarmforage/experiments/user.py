@@ -43,6 +43,7 @@ from pathlib import Path
 from typing import Any
 
 from ..config import ConfigError, SimConfig, legacy_gains
+from ..plugins import named_by
 from ..worlds import WORLDS
 from .algorithms import algorithm_overrides, display_name
 from .base import DEFAULT_REPS, Experiment, GridPoint, QuickSettings, Resolved
@@ -132,7 +133,7 @@ def user_experiment(data: dict[str, Any], source: str = "<dict>") -> Experiment:
                 raise ConfigError(f"experiment.normalise.{k}", v, f"must be one of the axis values {axes[k]}")
     quick = _quick_settings(meta.get("quick"), reps)
     keys = tuple(axes)
-    run = _run_function(meta, source, _plugins_in_use(base, axes))
+    run = _run_function(meta, source, named_by(base, axes))
     metric = meta.get("metric")
 
     def grid(r: Resolved) -> list[GridPoint]:
@@ -242,21 +243,6 @@ def _import_plugins(specs: Any, source: str) -> None:
         raise ConfigError("experiment.plugins", specs, "must be a list of \"file.py\" or \"package.module\" texts")
     for spec in specs:
         load_module(_relative_to(source, spec), "experiment.plugins", "swarmforage_plugins", spec)
-
-
-def _plugins_in_use(base: SimConfig, axes: dict[str, list]):
-    """The registered plug-ins the grid names: the base's, and those each axis value sets (names are per axis)."""
-    from ..plugins import in_use
-
-    configs: list[dict[str, Any]] = [base.to_dict()]
-    for axis, values in axes.items():
-        for value in values:
-            if axis == "algorithm":
-                configs.append(algorithm_overrides(value, legacy_gains(base.controller)))
-            elif "." in axis:
-                section, fld = axis.split(".", 1)
-                configs.append({section: {fld: value}})
-    return in_use(configs)
 
 
 def _run_function(meta: dict[str, Any], source: str, plugins):
