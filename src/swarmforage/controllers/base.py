@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any, Callable, NamedTuple
 
 import numpy as np
@@ -94,7 +95,7 @@ class Controller:
         if self.picked is None:
             object.__setattr__(self, "picked", nothing_on_pick)
 
-    @property
+    @cached_property  # the functions of a frozen record never change
     def identity(self) -> str:
         """A digest of the compiled functions' identities and flags: two equal ones compile to the same engine."""
         parts = [code_identity(self.decide, self.broadcast, self.picked)]

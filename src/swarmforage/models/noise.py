@@ -29,6 +29,7 @@ Forms:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Callable
 
 from ..core.errors import ConfigError
@@ -60,7 +61,7 @@ class NoiseForm:
         """Whether the form is Gaussian (one aggregated draw per filter block) rather than drawn per sample."""
         return self.reading is None
 
-    @property
+    @cached_property  # the functions of a frozen record never change
     def identity(self) -> str:
         """The identity of the compiled function and its helpers (:func:`~swarmforage.core.jit.code_identity`):
         a form registered again under the same name with other code compiles another engine."""

@@ -24,6 +24,7 @@ whichever model a run uses, so a new model touches no file under ``engine/``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Callable
 
 from ..core import rng
@@ -114,7 +115,7 @@ class DetectorModel:
     draws: Callable = _always_draws
     config: type | None = None
 
-    @property
+    @cached_property  # the functions of a frozen record never change
     def identity(self) -> str:
         """The identity of ``detect`` and its helpers (:func:`~swarmforage.core.jit.code_identity`): a
         model registered again under the same name with other code compiles another engine."""
