@@ -2,7 +2,7 @@
 
 The notebook case: a controller, a noise form and a detector defined in ``__main__`` (a script
 stands in for a notebook: the same module name, nothing a worker could import) are swept on
-two spawned workers; every run equals the same run done in the caller. A file loaded by path
+two spawned workers and on a Dask worker; every run equals the same run done in the caller. A file loaded by path
 (a TOML experiment's ``plugins``) is checked the same way through the command line. Before plug-ins travelled with the run function, each of these runs failed in the
 worker with "comm.noise_form = 'laplace': must be one of paper, original".
 """
@@ -66,12 +66,15 @@ if __name__ == "__main__":
     base = sf.SimConfig.from_dict({"world": {"name": "One50m"}, "swarm": {"n_robots": 12}, "run": {"max_time": 150.0},
                                    "comm": {"noise_form": "laplace", "queue": 5},
                                    "vision": {"detector": "memoryless", "detector_params": {"p_detect": 0.6}}})
-    frame = sf.sweep(base, {"algorithm": ["n100q5", "steady"]}, reps=2, workers=2, progress=False, metrics=[])
+    local = sf.sweep(base, {"algorithm": ["n100q5", "steady"]}, reps=2, workers=2, progress=False, metrics=[])
+    dask = sf.sweep(base, {"algorithm": ["steady"]}, reps=2, workers=1, executor="dask", progress=False, metrics=[])
     out = []
-    for row in frame.to_dict("records"):
-        here = sf.simulate(apply_algorithm(base, row["algorithm"]), int(row["seed"])).to_row()
-        out.append({"algorithm": row["algorithm"], "worker": {k: row[k] for k in ("t_end", "picked", "delivered", "steps", "distance_m")},
-                    "caller": {k: here[k] for k in ("t_end", "picked", "delivered", "steps", "distance_m")}})
+    for executor, frame in (("local", local), ("dask", dask)):
+        for row in frame.to_dict("records"):
+            here = sf.simulate(apply_algorithm(base, row["algorithm"]), int(row["seed"])).to_row()
+            out.append({"executor": executor, "algorithm": row["algorithm"], "seed": int(row["seed"]),
+                        "worker": {k: row[k] for k in ("t_end", "picked", "delivered", "steps", "distance_m")},
+                        "caller": {k: here[k] for k in ("t_end", "picked", "delivered", "steps", "distance_m")}})
     print(json.dumps(out))
 '''
 
@@ -85,12 +88,15 @@ def test_plugins_defined_in_main_reach_the_workers(tmp_path):
                          env=env, capture_output=True, text=True, cwd=str(tmp_path), timeout=600)
     assert out.returncode == 0, out.stderr[-3000:]
     rows = json.loads(out.stdout.strip().splitlines()[-1])
-    assert sorted(r["algorithm"] for r in rows) == ["n100q5", "n100q5", "steady", "steady"]
-    for r in rows:
+    local = [r for r in rows if r["executor"] == "local"]
+    assert sorted(r["algorithm"] for r in local) == ["n100q5", "n100q5", "steady", "steady"]
+    for r in rows:  # spawned workers and a Dask worker alike
         assert r["worker"] == r["caller"], r
     # the runs really used the plug-ins: they moved, and the two controllers differ
     assert all(r["worker"]["distance_m"] > 0 for r in rows)
-    assert len({json.dumps(r["worker"], sort_keys=True) for r in rows}) == 4
+    assert len({json.dumps(r["worker"], sort_keys=True) for r in local}) == 4
+    steady = {r["seed"]: r["worker"] for r in local if r["algorithm"] == "steady"}
+    assert {r["seed"]: r["worker"] for r in rows if r["executor"] == "dask"} == steady
 
 
 def test_in_use_finds_only_the_registered_plugins_the_runs_name():
