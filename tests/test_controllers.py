@@ -80,6 +80,12 @@ def test_file_controller_errors_are_one_line_config_errors(tmp_path):
     (tmp_path / "empty.py").write_text("X = 1\n")
     with pytest.raises(ConfigError, match="no Controller named X"):
         load_controller(str(tmp_path / "empty.py") + ":X")
+    (tmp_path / "broken.py").write_text("import math\n\nX = math.sqrt(-1)\n")
+    with pytest.raises(ConfigError, match=r"broken.py:X'?: importing it failed at .*broken.py:3: ValueError: math domain"):
+        load_controller(str(tmp_path / "broken.py") + ":X")
+    (tmp_path / "typo.py").write_text("X = (\n")
+    with pytest.raises(ConfigError, match=r"importing it failed at .*typo.py:1: SyntaxError"):
+        load_controller(str(tmp_path / "typo.py") + ":X")
 
 
 # --------------------------------------------------------------------------- the two examples

@@ -52,11 +52,22 @@ def load_module(where: str, field: str, prefix: str, given: str | None = None) -
     sys.modules[module_name] = module
     try:
         file_spec.loader.exec_module(module)
-    except Exception:
+    except Exception as exc:
         del sys.modules[module_name]
-        raise
+        raise ConfigError(field, given, f"importing it failed at {_where_in(exc, path)}: "
+                                        f"{type(exc).__name__}: {exc}") from exc
     _pickle_by_value(module)
     return module, path, True
+
+
+def _where_in(exc: Exception, path: Path) -> str:
+    """``path:line`` of the deepest frame of ``exc`` in the user's file (a syntax error's own line)."""
+    import traceback
+
+    if isinstance(exc, SyntaxError) and exc.lineno is not None:
+        return f"{path}:{exc.lineno}"
+    frames = [f for f in traceback.extract_tb(exc.__traceback__) if Path(f.filename) == path]
+    return f"{path}:{frames[-1].lineno}" if frames else str(path)
 
 
 def _pickle_by_value(module: ModuleType) -> None:
