@@ -283,3 +283,16 @@ def test_a_worker_takes_the_callers_version_of_a_plugin_it_already_holds():
     register_noise_form(old)
     register(Plugins(noise_forms=(new,)))
     assert NOISE_FORMS["versioned-test"] is new
+
+
+def test_a_controller_registered_by_a_plugin_file_is_remembered_by_its_path(tmp_path, monkeypatch):
+    """Workers that load ``$SWARMFORAGE_CONTROLLERS`` must find it: the file's path, not the name
+    the file was imported under (which no other process can import)."""
+    from swarmforage.controllers import ENV
+
+    monkeypatch.delenv(ENV, raising=False)
+    plugin = tmp_path / "walker_plugin.py"
+    plugin.write_text((ROOT / "examples" / "controllers" / "levy.py").read_text()
+                      + "\nfrom swarmforage.controllers import register_controller\nregister_controller(LEVY)\n")
+    load_module(str(plugin), "--plugin", "swarmforage_plugins")
+    assert os.environ[ENV].split(";")[-1] == f"{plugin.resolve()}:LEVY"

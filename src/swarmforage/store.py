@@ -591,7 +591,7 @@ class _StoreV1(Store):
                           result=json.loads(row[9]) if with_results else None) for row in cur]
 
     def run(self, run_key: str) -> StoredRun | None:
-        found = [r for r in self._runs_where("run_key = ?", (run_key,), True)]
+        found = self._runs_where("run_key = ?", (run_key,), True)
         return found[0] if found else None
 
     def _has_table(self, name: str) -> bool:

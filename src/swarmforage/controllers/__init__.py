@@ -15,7 +15,7 @@ import os
 import sys
 
 from ..config import ConfigError, controller_config_class, register_controller_config
-from ..core.imports import load_spec
+from ..core.imports import load_spec, loaded_file
 from . import random_walk, repatt, route
 from .base import Controller
 
@@ -62,11 +62,11 @@ def _source_of(controller: Controller) -> str | None:
         return None
     for name, value in vars(mod).items():
         if value is controller:
-            path = getattr(mod, "__file__", None)
+            path = loaded_file(module)  # a file loaded by path (--controller, --plugin, experiment.plugins)
             mod_spec = getattr(mod, "__spec__", None)
-            if mod_spec is not None and mod_spec.name == module and \
-                    not module.startswith("swarmforage_user_"):
+            if path is None and mod_spec is not None and mod_spec.name == module:
                 return f"{module}:{name}"
+            path = path or getattr(mod, "__file__", None)
             return f"{path}:{name}" if path else None
     return None
 

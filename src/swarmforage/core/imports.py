@@ -15,7 +15,15 @@ from types import ModuleType
 
 from .errors import ConfigError
 
-__all__ = ["load_spec", "load_module"]
+__all__ = ["load_spec", "load_module", "loaded_file"]
+
+_FILES: dict[str, Path] = {}  # module name -> the file it was loaded from by path, in this process
+
+
+def loaded_file(module_name: str) -> Path | None:
+    """The file the module ``module_name`` was loaded from by :func:`load_module`, or ``None``
+    (an importable module: another process imports it by its name)."""
+    return _FILES.get(module_name)
 
 
 def load_spec(spec: str, field: str, prefix: str) -> tuple[ModuleType, str, Path | None, bool]:
@@ -50,10 +58,11 @@ def load_module(where: str, field: str, prefix: str, given: str | None = None) -
         raise ConfigError(field, given, f"{path} cannot be imported as a Python module")
     module = importlib.util.module_from_spec(file_spec)
     sys.modules[module_name] = module
+    _FILES[module_name] = path  # known before its code runs: it may register a controller at import
     try:
         file_spec.loader.exec_module(module)
     except Exception as exc:
-        del sys.modules[module_name]
+        del sys.modules[module_name], _FILES[module_name]
         raise ConfigError(field, given, f"importing it failed at {_where_in(exc, path)}: "
                                         f"{type(exc).__name__}: {exc}") from exc
     _pickle_by_value(module)
