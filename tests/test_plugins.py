@@ -205,8 +205,8 @@ def _always_seen(was_seen, k_robot, target, det):
     return True
 
 
-def _cell(tmp_path, name: str, sign: str):
-    """A notebook cell stand-in: the module ``edited_cell`` with a reading whose helper has ``sign``."""
+def _cell(tmp_path, name: str, sign: str, module_name: str = "edited_cell"):
+    """A notebook cell stand-in: the module ``module_name`` with a reading whose helper has ``sign``."""
     import importlib.util
 
     path = tmp_path / f"{name}.py"
@@ -215,7 +215,7 @@ def _cell(tmp_path, name: str, sign: str):
                     "@kernel_jit(inline='always')\ndef reading(k_step, xy, bcast, S, V, comm, R):\n"
                     "    for i in range(S.shape[1]):\n        for k in range(S.shape[0]):\n"
                     "            R[k, i] = helper(S[k, i])\n")
-    spec = importlib.util.spec_from_file_location("edited_cell", path)
+    spec = importlib.util.spec_from_file_location(module_name, path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
@@ -271,6 +271,54 @@ def test_serve_replays_a_plugin_run_with_plugin_and_says_why_without(tmp_path):
     assert refused.status_code == 422 and "'laplace'" in refused.json()["error"] and "--plugin" in refused.json()["error"]
     replayed = _serve_and_get(store, key, str(_EXAMPLE_FORM))
     assert replayed.status_code == 200 and replayed.json()["matches"] is True
+    code = _LAPLACE.LAPLACE.source_identity  # recorded with the runs, and the code loaded by --plugin
+    assert replayed.json()["plugins"] == {"noise form laplace": {"stored": code, "loaded": code}}
+
+
+def test_the_ledger_records_a_plugins_source_wherever_it_was_loaded_from(tmp_path):
+    """The same source in another module (a file loaded from another folder) compiles its own
+    engine but is the same code to the ledger; an edit to a helper is not."""
+    here, there = _cell(tmp_path, "here", "+", "cell_here"), _cell(tmp_path, "there", "+", "cell_there")
+    edited = _cell(tmp_path, "edited", "-", "cell_edited")
+    forms = [NoiseForm("source-test", lambda c: (), reading=m.reading) for m in (here, there, edited)]
+    assert forms[0].identity != forms[1].identity
+    assert forms[0].source_identity == forms[1].source_identity != forms[2].source_identity
+    assert Plugins(noise_forms=(forms[0],)).identities() == {"noise form source-test": forms[0].source_identity}
+
+
+def test_a_sweep_refuses_to_add_runs_of_an_edited_plugin_to_runs_of_the_old_one(tmp_path):
+    """A run's key names its noise form, not its code: resuming a sweep after the plug-in was
+    edited would have mixed both versions' runs under one grid point. It is refused before any
+    run starts, and the same code resumes."""
+    from swarmforage.cli import main
+    from swarmforage.store import open_store
+
+    def experiment(plugin: Path) -> Path:
+        toml = tmp_path / f"{plugin.parent.name}.toml"
+        toml.write_text(f'[experiment]\nname = "edit-test"\nreps = 1\nplugins = ["{plugin}"]\n'
+                        '[base]\nworld = { name = "One50m" }\nswarm = { n_robots = 10 }\nrun = { max_time = 60.0 }\n'
+                        'comm = { noise_form = "laplace", queue = 5 }\n[axes]\n"comm.noise" = [100.0]\n')
+        return toml
+
+    store = tmp_path / "s.sqlite"
+    assert main(["experiment", str(experiment(_EXAMPLE_FORM)), "--store", str(store), "--workers", "1"]) == 0
+    with open_store(store, readonly=True) as s:
+        assert s.plugin_identities("edit-test") == {"noise form laplace": _LAPLACE.LAPLACE.source_identity}
+    edited = tmp_path / "edited" / "laplace.py"
+    edited.parent.mkdir()
+    edited.write_text(_EXAMPLE_FORM.read_text().replace("1e-300", "1e-299"))  # a helper's source changes
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    refused = subprocess.run([sys.executable, "-m", "swarmforage.cli", "experiment", str(experiment(edited)),
+                              "--store", str(store), "--reps", "2", "--workers", "1"],
+                             env=env, capture_output=True, text=True, timeout=300)
+    assert refused.returncode == 2, refused.stderr[-2000:]
+    assert "noise form laplace" in refused.stderr and "made by another version" in refused.stderr
+    with open_store(store, readonly=True) as s:
+        assert s.count("edit-test") == 1
+    assert main(["experiment", str(experiment(_EXAMPLE_FORM)), "--store", str(store), "--reps", "2",
+                 "--workers", "1"]) == 0
+    with open_store(store, readonly=True) as s:
+        assert s.count("edit-test") == 2
 
 
 def test_a_worker_takes_the_callers_version_of_a_plugin_it_already_holds():

@@ -28,7 +28,7 @@ def test_new_store_has_schema_ids_and_wal(tmp_path):
     assert con.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION
     assert con.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
     tables = {name for (name,) in con.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
-    assert tables == {"meta", "configs", "points", "layouts", "runs", "collected", "metrics"}
+    assert tables == {"meta", "configs", "points", "layouts", "runs", "collected", "metrics", "plugins"}
     pk = [r[1] for r in con.execute("PRAGMA table_info(configs)") if r[5]]
     assert pk == ["config_key"]
     con.close()
@@ -161,3 +161,49 @@ def test_export_round_trip(tmp_path, fmt):
     assert set(RUN_COLUMNS) <= set(table.column_names)
     assert table.column("label_i").to_pylist() == [0, 1, 2, 3]
     assert table.column("t_90").to_pylist() == [0.0, 1.0, 2.0, 3.0]
+
+
+def test_plugin_identities_are_recorded_with_the_runs_and_an_edited_one_is_refused(tmp_path):
+    """The ledger keeps, per experiment, the code identity of each plug-in its runs were made
+    with; adding runs made by other code is refused (naming both identities) while any run of
+    that experiment is stored, and nothing is written by the refusal."""
+    from swarmforage.store import convert_ledger
+
+    path = tmp_path / "s.sqlite"
+    made_by = {"noise form laplace": "1111111111111111"}
+    with open_store(path) as st:
+        st.check_plugins("e", made_by)  # an empty experiment takes any code
+        assert st.add([new_run(0)], made_by) == 1
+        assert st.plugin_identities("e") == made_by and st.plugin_identities("other") == {}
+        st.check_plugins("e", made_by)  # the same code resumes
+        st.check_plugins("e", {"detector memoryless": "2222222222222222"})  # a plug-in the runs did not use
+        st.check_plugins("other", {"noise form laplace": "3333333333333333"})  # another experiment
+        with pytest.raises(ConfigError) as err:
+            st.check_plugins("e", {"noise form laplace": "3333333333333333"})
+        message = str(err.value)
+        assert "noise form laplace" in message and "3333333333333333" in message and "1111111111111111" in message
+        assert "1 runs of experiment 'e'" in message and "new store" in message
+        assert st.count("e") == 1 and st.plugin_identities("e") == made_by
+        assert st.add([new_run(1, "other")], {"noise form laplace": "3333333333333333"}) == 1
+    with open_store(path, readonly=True) as st:
+        assert st.plugin_identities("other") == {"noise form laplace": "3333333333333333"}
+    converted = tmp_path / "c.sqlite"
+    assert convert_ledger(path, converted) == 2
+    with open_store(converted, readonly=True) as st:  # conversion keeps them
+        assert st.plugin_identities("e") == made_by
+
+
+def test_a_ledger_from_before_plugin_identities_reads_as_having_none(tmp_path):
+    path = tmp_path / "old.sqlite"
+    with open_store(path) as st:
+        st.add([new_run(0)])
+    con = sqlite3.connect(path)
+    con.execute("DROP TABLE plugins")  # as a version-2 ledger written before the table existed
+    con.commit()
+    con.close()
+    with open_store(path, readonly=True) as st:
+        assert st.plugin_identities("e") == {}
+    with open_store(path) as st:  # a writable open adds the table; the old runs record nothing
+        st.check_plugins("e", {"noise form laplace": "1111111111111111"})
+        assert st.add([new_run(1)], {"noise form laplace": "1111111111111111"}) == 1
+        assert st.plugin_identities("e") == {"noise form laplace": "1111111111111111"}

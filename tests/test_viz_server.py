@@ -198,3 +198,16 @@ def test_serve_command_serves_until_interrupted(ledger):
         proc.send_signal(signal.SIGINT)
         proc.wait(timeout=30)
     assert proc.returncode in (0, 130)
+
+
+def test_the_run_page_says_when_the_loaded_plugin_is_not_the_code_that_made_the_run():
+    from swarmforage.viz.server import _plugin_html
+
+    assert _plugin_html({}) == ""  # a run of built-in models names no plug-in
+    same = _plugin_html({"noise form laplace": {"stored": "aaaa", "loaded": "aaaa"}})
+    assert 'class="ok"' in same and "code aaaa loaded now, code aaaa made the run" in same
+    edited = _plugin_html({"noise form laplace": {"stored": "aaaa", "loaded": "bbbb"}})
+    assert 'class="bad"' in edited and "code bbbb loaded now, code aaaa made the run" in edited
+    assert "not the code that made the run" in edited
+    unknown = _plugin_html({"noise form laplace": {"stored": None, "loaded": "bbbb"}})  # a ledger from before
+    assert 'class="ok"' in unknown and "made the run" not in unknown

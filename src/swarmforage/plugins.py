@@ -43,9 +43,18 @@ class Plugins:
         return ([f"controller {c.name}" for c in self.controllers] + [f"noise form {f.name}" for f in self.noise_forms]
                 + [f"detector {d.name}" for d in self.detectors])
 
+    def identities(self) -> dict[str, str]:
+        """``{"noise form laplace": identity, ...}``: each plug-in's name and the identity of the
+        source of its compiled functions and their helpers, and of its flags (16 hex digits;
+        ``source_identity`` of the record, :func:`swarmforage.core.jit.source_identity`): an
+        edit to that source gives a new one, loading the same file from another folder does not."""
+        objects = [*self.controllers, *self.noise_forms, *self.detectors]
+        return dict(zip(self.names, (o.source_identity for o in objects)))
+
 
 def _field(config: Mapping[str, Any], section: str, name: str, default: str) -> str:
-    value = (config.get(section) or {}).get(name, default)
+    fields = config.get(section) if isinstance(config, Mapping) else None
+    value = fields.get(name, default) if isinstance(fields, Mapping) else default
     return value if isinstance(value, str) else default
 
 

@@ -37,8 +37,11 @@ Schema version 2 (``PRAGMA application_id`` = :data:`APPLICATION_ID`, ``PRAGMA u
     metrics(run_key TEXT, name TEXT,          -- end-of-run custom metrics (swarmforage.metrics)
             value REAL,                       --   NULL when the metric gave None or a non-finite number
             PRIMARY KEY (run_key, name))
+    plugins(experiment TEXT, plugin TEXT,     -- the plug-ins (controller, noise form, detector) whose code
+            identity TEXT,                    --   made an experiment's runs: "noise form laplace" and the
+            PRIMARY KEY (experiment, plugin)) --   16-hex identity of its compiled code (Plugins.identities)
 
-``collected`` and ``metrics`` were added to schema 2 later: they are optional tables
+``collected``, ``metrics`` and ``plugins`` were added to schema 2 later: they are optional tables
 (:data:`EXTRA_TABLES`), created by a writable :func:`open_store` when missing, so older
 version-2 ledgers gain them on their next write and read as having none before that (no
 version bump: nothing of the existing tables changed, and every reader of version 2 works on
@@ -67,7 +70,7 @@ import re
 import sqlite3
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable, Iterator
+from typing import Any, Iterable, Iterator, Mapping
 
 from .config import ConfigError
 from .result_packing import compress_text, decompress_text, pack, unpack
@@ -118,6 +121,8 @@ EXTRA_TABLES = """
 CREATE TABLE IF NOT EXISTS collected (run_key TEXT PRIMARY KEY, data BLOB NOT NULL);
 CREATE TABLE IF NOT EXISTS metrics (run_key TEXT NOT NULL, name TEXT NOT NULL, value REAL,
                                     PRIMARY KEY (run_key, name));
+CREATE TABLE IF NOT EXISTS plugins (experiment TEXT NOT NULL, plugin TEXT NOT NULL, identity TEXT NOT NULL,
+                                    PRIMARY KEY (experiment, plugin));
 """
 
 #: Page size (bytes) of new ledgers.
@@ -326,12 +331,17 @@ class Store:
         self.close()
 
     # -- writing ------------------------------------------------------------------
-    def add(self, runs: Iterable[NewRun]) -> int:
-        """Insert a batch in one transaction; runs already present are ignored. Returns rows added."""
-        now = _utc_now()
-        return self._insert((r, now) for r in runs)
+    def add(self, runs: Iterable[NewRun], plugins: Mapping[str, str] | None = None) -> int:
+        """Insert a batch in one transaction; runs already present are ignored. Returns rows added.
 
-    def _insert(self, runs: Iterable[tuple[NewRun, str]]) -> int:
+        ``plugins``: ``{plug-in: identity}`` of the plug-ins whose code made the batch
+        (:meth:`swarmforage.plugins.Plugins.identities`), recorded per experiment in the same
+        transaction (see :meth:`check_plugins`).
+        """
+        now = _utc_now()
+        return self._insert(((r, now) for r in runs), plugins)
+
+    def _insert(self, runs: Iterable[tuple[NewRun, str]], plugins: Mapping[str, str] | None = None) -> int:
         if self.readonly:
             raise ConfigError("--store", str(self.path), "was opened read-only")
         runs = list(runs)
@@ -339,6 +349,11 @@ class Store:
             return 0
         self._con.execute("BEGIN IMMEDIATE")  # one transaction: all of the batch or none of it
         try:
+            if plugins:
+                self._con.executemany(
+                    "INSERT OR REPLACE INTO plugins (experiment, plugin, identity) VALUES (?, ?, ?)",
+                    [(e, name, identity) for e in sorted({r.experiment for r, _ in runs})
+                     for name, identity in sorted(plugins.items())])
             rows = [self._row(r, finished_at) for r, finished_at in runs]
             inserted = self._con.total_changes
             self._con.executemany(
@@ -505,6 +520,33 @@ class Store:
 
     def meta(self) -> dict[str, str]:
         return dict(self._con.execute("SELECT key, value FROM meta"))
+
+    def plugin_identities(self, experiment: str) -> dict[str, str]:
+        """``{plug-in: identity}`` of the plug-ins whose code made runs of ``experiment``
+        (``{"noise form laplace": "3f0c…"}``; empty when its runs name none)."""
+        if not self._has_table("plugins"):
+            return {}
+        return dict(self._con.execute("SELECT plugin, identity FROM plugins WHERE experiment = ? ORDER BY plugin",
+                                      (experiment,)))
+
+    def check_plugins(self, experiment: str, identities: Mapping[str, str]) -> None:
+        """Refuse to add runs of ``experiment`` made by other code than its stored runs were.
+
+        A run is keyed by its configuration and seed, which name a plug-in but do not hold its
+        code, so after a plug-in is edited a resumed sweep would mix the runs of both versions
+        under one grid point. Raises :class:`~swarmforage.config.ConfigError` (naming the
+        plug-in, its identity now and the stored one) when ``experiment`` has stored runs and one
+        of ``identities`` differs from the one recorded with them; nothing is changed.
+        """
+        stored = self.plugin_identities(experiment)
+        changed = [name for name, identity in sorted(identities.items()) if stored.get(name, identity) != identity]
+        if changed and (runs := self.count(experiment)):
+            name = changed[0]
+            raise ConfigError(name, f"code {identities[name]}",
+                              f"{self.path} holds {runs} runs of experiment {experiment!r} made by another version "
+                              f"of this plug-in (code {stored[name]}); to run the edited one, sweep into a new store "
+                              "or under a new experiment name, or register it under a new name (the stored runs "
+                              "are kept)")
 
     def _has_table(self, name: str) -> bool:
         return self._con.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = ?", (name,)).fetchone() \
@@ -715,6 +757,11 @@ def convert_ledger(source: str | Path, target: str | Path, batch: int = 2000,
                                          src._con.execute("SELECT run_key, data FROM collected"))
                     dst._con.executemany("INSERT OR IGNORE INTO metrics (run_key, name, value) VALUES (?, ?, ?)",
                                          src._con.execute("SELECT run_key, name, value FROM metrics"))
+                    dst._con.execute("COMMIT")
+                if src._has_table("plugins"):
+                    dst._con.execute("BEGIN IMMEDIATE")
+                    dst._con.executemany("INSERT OR IGNORE INTO plugins (experiment, plugin, identity) VALUES (?, ?, ?)",
+                                         src._con.execute("SELECT experiment, plugin, identity FROM plugins"))
                     dst._con.execute("COMMIT")
                 mismatch = next((a["run_key"] for a, b in zip(src.rows(), dst.rows()) if a != b), None)
                 if done != total or dst.count() != total or mismatch is not None:

@@ -36,7 +36,7 @@ from typing import Any, Callable, NamedTuple
 import numpy as np
 
 from ..core import rng
-from ..core.jit import code_identity, digest, kernel_jit
+from ..core.jit import code_identity, digest, kernel_jit, source_identity
 from ..modes import ACQUIRE, DRIVE, GOAL_NEST, HOLD, HOME, SEARCH, SILENT
 from ..engine.motion import wrap
 from ..engine.state import DELIVERED, PICKED
@@ -98,7 +98,16 @@ class Controller:
     @cached_property  # the functions of a frozen record never change
     def identity(self) -> str:
         """A digest of the compiled functions' identities and flags: two equal ones compile to the same engine."""
-        parts = [code_identity(self.decide, self.broadcast, self.picked)]
+        return self._identity(code_identity)
+
+    @cached_property
+    def source_identity(self) -> str:
+        """The same over the functions' sources only (:func:`~swarmforage.core.jit.source_identity`),
+        wherever they were loaded from: what the results ledger records."""
+        return self._identity(source_identity)
+
+    def _identity(self, of: Callable[..., str]) -> str:
+        parts = [of(self.decide, self.broadcast, self.picked)]
         parts += [str(self.uses_sound), str(self.uses_vision), str(self.may_abandon)]
         return digest("|".join(parts))
 

@@ -26,18 +26,23 @@ import inspect
 
 from numba import njit
 
-__all__ = ["kernel_jit", "stable_dispatcher", "digest", "code_identity"]
+__all__ = ["kernel_jit", "stable_dispatcher", "digest", "code_identity", "source_identity"]
+
+
+def _source_hash(fn) -> str:
+    """16 hex digits of the SHA-256 of ``fn``'s source (of its bytecode when there is no source)."""
+    try:
+        src = inspect.getsource(fn)
+    except (OSError, TypeError):
+        src = fn.__code__.co_code.hex()
+    return hashlib.sha256(src.encode()).hexdigest()[:16]
 
 
 def stable_dispatcher(dispatcher, label: str | None = None):
     """Give ``dispatcher`` a process-independent identity (from ``label`` or its module, name and source)."""
     fn = dispatcher.py_func
     if label is None:
-        try:
-            src = inspect.getsource(fn)
-        except (OSError, TypeError):
-            src = fn.__code__.co_code.hex()
-        label = f"{fn.__module__}.{fn.__qualname__}:{hashlib.sha256(src.encode()).hexdigest()[:16]}"
+        label = f"{fn.__module__}.{fn.__qualname__}:{_source_hash(fn)}"
     if getattr(dispatcher, "_MemoMixin__uuid", None) is None:
         dispatcher._set_uuid("swarmforage:" + label)
     return dispatcher
@@ -60,21 +65,30 @@ def code_identity(*dispatchers) -> str:
     return digest("|".join(_deep_identity(d) for d in dispatchers))
 
 
-def _deep_identity(dispatcher) -> str:
+def source_identity(*dispatchers) -> str:
+    """The identity of what compiled code computes: like :func:`code_identity`, over the same
+    functions and helpers, but of each one's name and source only, not the module it was
+    defined in. The same file loaded from another folder (whose module name follows its path)
+    has the same one; an edit to the source of any of the functions has another. What the
+    results ledger records of a plug-in (:meth:`swarmforage.plugins.Plugins.identities`)."""
+    return digest("|".join(digest("|".join(sorted(f"{d.py_func.__qualname__}:{_source_hash(d.py_func)}"
+                                                     for d in _compiled_helpers(d0))))
+                           for d0 in dispatchers))
+
+
+def _compiled_helpers(dispatcher) -> list:
+    """``dispatcher`` and every compiled function it reaches, recursively, as a global name or a closure cell."""
     from numba.core.dispatcher import Dispatcher
 
-    known = getattr(dispatcher, "_swarmforage_code_identity", None)
-    if known is not None:
-        return known
     seen: set[int] = set()
-    parts: list[str] = []
+    found = []
     stack = [dispatcher]
     while stack:
         d = stack.pop()
         if id(d) in seen:
             continue
         seen.add(id(d))
-        parts.append(str(getattr(d, "_uuid")))
+        found.append(d)
         fn = d.py_func
         codes, names = [fn.__code__], []
         while codes:  # the function's names, and those of the code objects nested in it
@@ -88,7 +102,14 @@ def _deep_identity(dispatcher) -> str:
             except ValueError:  # an empty cell
                 pass
         stack += [r for r in refs if isinstance(r, Dispatcher)]
-    identity = digest("|".join(sorted(parts)))
+    return found
+
+
+def _deep_identity(dispatcher) -> str:
+    known = getattr(dispatcher, "_swarmforage_code_identity", None)
+    if known is not None:
+        return known
+    identity = digest("|".join(sorted(str(getattr(d, "_uuid")) for d in _compiled_helpers(dispatcher))))
     dispatcher._swarmforage_code_identity = identity
     return identity
 

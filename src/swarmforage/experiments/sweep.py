@@ -14,6 +14,11 @@
 
 Runs whose run function raised are not stored; they are counted, the first messages are
 kept, and the next sweep tries them again.
+
+A run's key names the plug-ins its configuration uses but not their code. So the identity of
+each plug-in's code (:meth:`swarmforage.plugins.Plugins.identities`) is stored with the runs,
+and a sweep refuses, before it computes anything, to add runs made by an edited plug-in to
+an experiment whose stored runs were made by the old one (:meth:`Store.check_plugins`).
 """
 
 from __future__ import annotations
@@ -100,6 +105,15 @@ def stored_run(spec: RunSpec, result_json: str, extras: dict | None = None) -> N
                   collected=extras.get("collected"), metrics=extras.get("metrics"))
 
 
+def _plugin_identities(specs: Sequence[RunSpec]) -> dict[str, str]:
+    """``{plug-in: identity}`` of the registered plug-ins the configurations of ``specs`` name
+    (:func:`swarmforage.plugins.in_use`; each distinct configuration read once)."""
+    from ..plugins import in_use
+
+    configs = {s.config_key: s.config_json for s in specs}
+    return in_use(json.loads(c) for c in configs.values()).identities()
+
+
 def _chunks(specs: Sequence[RunSpec], size: int) -> Iterator[list[RunItem]]:
     for i in range(0, len(specs), size):
         yield [RunItem(s.run_key, s.config_json, s.seed) for s in specs[i:i + size]]
@@ -117,6 +131,9 @@ def run_sweep(experiment: Experiment, store: Store, executor: Executor, options:
     by_key = {s.run_key: s for s in specs}
     finished = store.keys(experiment.namespace)
     pending = [s for s in by_key.values() if s.run_key not in finished]
+    plugins = _plugin_identities(pending)
+    if plugins:
+        store.check_plugins(experiment.namespace, plugins)
     total = len(by_key)
     reused = total - len(pending)
     added = failed = 0
@@ -127,7 +144,7 @@ def run_sweep(experiment: Experiment, store: Store, executor: Executor, options:
 
     def flush() -> None:
         nonlocal added, last_flush
-        added += store.add(buffer) if buffer else 0
+        added += (store.add(buffer, plugins) if plugins else store.add(buffer)) if buffer else 0
         buffer.clear()
         last_flush = time.monotonic()
 

@@ -33,7 +33,7 @@ from functools import cached_property
 from typing import Callable
 
 from ..core.errors import ConfigError
-from ..core.jit import code_identity, digest, kernel_jit
+from ..core.jit import code_identity, digest, kernel_jit, source_identity
 from .comm import term_variance_original
 
 __all__ = ["NoiseForm", "NOISE_FORMS", "BUILT_IN", "register_noise_form", "noise_form"]
@@ -65,8 +65,17 @@ class NoiseForm:
     def identity(self) -> str:
         """The identity of the compiled function and its helpers (:func:`~swarmforage.core.jit.code_identity`):
         a form registered again under the same name with other code compiles another engine."""
+        return self._identity(code_identity)
+
+    @cached_property
+    def source_identity(self) -> str:
+        """The same over the functions' sources only (:func:`~swarmforage.core.jit.source_identity`),
+        wherever they were loaded from: what the results ledger records."""
+        return self._identity(source_identity)
+
+    def _identity(self, of: Callable[..., str]) -> str:
         kind = "variance" if self.gaussian else "reading"
-        return digest(kind + ":" + code_identity(self.variance if self.gaussian else self.reading))
+        return digest(kind + ":" + of(self.variance if self.gaussian else self.reading))
 
 
 @kernel_jit(inline="always")

@@ -28,7 +28,7 @@ from functools import cached_property
 from typing import Callable
 
 from ..core import rng
-from ..core.jit import code_identity, kernel_jit
+from ..core.jit import code_identity, kernel_jit, source_identity
 
 __all__ = ["DetectorPreset", "PRESETS", "stationary_p_s", "chain_next", "get_preset", "register_preset",
            "DetectorModel", "DETECTORS", "BUILT_IN", "register_detector", "detector_model", "markov_detect"]
@@ -120,6 +120,12 @@ class DetectorModel:
         """The identity of ``detect`` and its helpers (:func:`~swarmforage.core.jit.code_identity`): a
         model registered again under the same name with other code compiles another engine."""
         return code_identity(self.detect)
+
+    @cached_property
+    def source_identity(self) -> str:
+        """The same over the functions' sources only (:func:`~swarmforage.core.jit.source_identity`),
+        wherever they were loaded from: what the results ledger records."""
+        return source_identity(self.detect)
 
 
 #: name -> detector model; ``markov`` (the study's chain) is the default.

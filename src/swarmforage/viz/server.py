@@ -16,7 +16,9 @@ Pages (all read the ledger read-only, through :func:`swarmforage.store.open_stor
     one run's stored metrics; the run is re-simulated from its stored configuration and
     seed with recording on (``simulate(config, seed, record_every=...)``), the page says
     whether the replay's t_90 equals the stored one, and shows the player
-    (:func:`swarmforage.viz.player.recording_html`). Replays are cached per run key.
+    (:func:`swarmforage.viz.player.recording_html`). Replays are cached per run key. When
+    the run names plug-ins, the page lists the identity of each one's code loaded now beside
+    the one recorded with the run's experiment, and says so when they differ.
 ``/api/runs?experiment=E...`` and ``/api/run/KEY``
     the same as JSON.
 
@@ -160,6 +162,10 @@ class _Ledger:
             if experiment not in st.experiments():
                 raise Refused(404, f"experiment {experiment!r} is not in this ledger")
             return st.runs(experiment, with_results=with_results)
+
+    def plugins(self, experiment: str) -> dict[str, str]:
+        with open_store(self.path, readonly=True) as st:
+            return st.plugin_identities(experiment)
 
     def run(self, key: str) -> StoredRun:
         if not _KEY.fullmatch(key):
@@ -315,7 +321,30 @@ def _metrics(run: StoredRun) -> dict[str, Any]:
     return m
 
 
-def _run_page(run: StoredRun, replay: Replay) -> str:
+def _plugin_codes(run: StoredRun, stored: dict[str, str]) -> dict[str, dict[str, str | None]]:
+    """``{plug-in: {"stored": identity | None, "loaded": identity}}`` for each plug-in the run's
+    configuration names: the code recorded with its experiment's runs and the code registered now."""
+    from ..plugins import in_use
+
+    cfg = _stored_config(run)
+    loaded = in_use([cfg.to_dict()]).identities() if cfg is not None else {}
+    return {name: {"stored": stored.get(name), "loaded": identity} for name, identity in loaded.items()}
+
+
+def _plugin_html(codes: dict[str, dict[str, str | None]]) -> str:
+    if not codes:
+        return ""
+    esc = html.escape
+    changed = [n for n, c in codes.items() if c["stored"] not in (None, c["loaded"])]
+    listed = "; ".join(f"{esc(n)}: code {esc(str(c['loaded']))} loaded now"
+                       + ("" if c["stored"] is None else f", code {esc(c['stored'])} made the run") for n, c in codes.items())
+    if changed:
+        return (f'<p id="plugin-check" class="bad" data-match="0">plug-ins: {listed}. The replay runs the loaded code, '
+                "which is not the code that made the run: the plug-in was edited since</p>")
+    return f'<p id="plugin-check" class="ok" data-match="1">plug-ins: {listed}</p>'
+
+
+def _run_page(run: StoredRun, replay: Replay, plugins: dict[str, dict[str, str | None]]) -> str:
     from .player import recording_html
 
     esc = html.escape
@@ -327,9 +356,9 @@ def _run_page(run: StoredRun, replay: Replay) -> str:
     else:
         verdict = (f'<p id="replay-check" class="bad" data-match="0">replay t_90 = {_fmt_s(replay.replay_t_90)} s '
                    f"differs from the stored t_90 = {_fmt_s(replay.stored_t_90)} s: this code does not reproduce "
-                   "the run (another code version?)</p>")
+                   "the run (another code version, or an edited plug-in?)</p>")
     body = (f'<p>run key <code>{run.run_key}</code></p>\n<table id="metrics">{rows}</table>\n{verdict}\n'
-            f"{recording_html(replay.recording)}")
+            f"{_plugin_html(plugins)}\n{recording_html(replay.recording)}")
     return _page(f"run of {run.experiment}", body)
 
 
@@ -374,13 +403,14 @@ def create_app(store: str | Path, record_every: float = 0.5, cache_size: int = 8
     def run_page(request: Request):
         no_query(request)
         run = ledger.run(request.path_params["key"])
-        return HTMLResponse(_run_page(run, replays.get(run)))
+        return HTMLResponse(_run_page(run, replays.get(run), _plugin_codes(run, ledger.plugins(run.experiment))))
 
     def run_api(request: Request):
         no_query(request)
         run = ledger.run(request.path_params["key"])
         rep = replays.get(run)
-        return JSONResponse({**_run_json(run), "replay_t_90": rep.replay_t_90, "matches": rep.matches,
+        plugins = _plugin_codes(run, ledger.plugins(run.experiment))
+        return JSONResponse({**_run_json(run), "replay_t_90": rep.replay_t_90, "matches": rep.matches, "plugins": plugins,
                              "replay_seconds": rep.seconds, "frames": rep.recording.n_frames,
                              "recorded_until": float(rep.recording.times[-1])})
 
