@@ -30,13 +30,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from functools import cached_property
 from typing import Any, Callable, NamedTuple
 
 import numpy as np
 
 from ..core import rng
-from ..core.jit import code_identity, digest, kernel_jit, source_identity
+from ..core.jit import CompiledIdentities, digest, kernel_jit
 from ..modes import ACQUIRE, DRIVE, GOAL_NEST, HOLD, HOME, SEARCH, SILENT
 from ..engine.motion import wrap
 from ..engine.state import DELIVERED, PICKED
@@ -56,7 +55,7 @@ def no_state(config, cp, n: int, T: int) -> NoState:
 
 
 @dataclass(frozen=True)
-class Controller:
+class Controller(CompiledIdentities):
     """A controller as the engine sees it.
 
     Attributes
@@ -95,18 +94,9 @@ class Controller:
         if self.picked is None:
             object.__setattr__(self, "picked", nothing_on_pick)
 
-    @cached_property  # the functions of a frozen record never change
-    def identity(self) -> str:
-        """A digest of the compiled functions' identities and flags: two equal ones compile to the same engine."""
-        return self._identity(code_identity)
-
-    @cached_property
-    def source_identity(self) -> str:
-        """The same over the functions' sources only (:func:`~swarmforage.core.jit.source_identity`),
-        wherever they were loaded from: what the results ledger records."""
-        return self._identity(source_identity)
-
     def _identity(self, of: Callable[..., str]) -> str:
+        """A digest of the compiled functions' identities (by ``of``) and the flags: two equal
+        ``identity`` values compile to the same engine (:class:`~swarmforage.core.jit.CompiledIdentities`)."""
         parts = [of(self.decide, self.broadcast, self.picked)]
         parts += [str(self.uses_sound), str(self.uses_vision), str(self.may_abandon)]
         return digest("|".join(parts))

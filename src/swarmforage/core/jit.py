@@ -23,10 +23,11 @@ from __future__ import annotations
 
 import hashlib
 import inspect
+from functools import cached_property
 
 from numba import njit
 
-__all__ = ["kernel_jit", "stable_dispatcher", "digest", "code_identity", "source_identity"]
+__all__ = ["kernel_jit", "stable_dispatcher", "digest", "code_identity", "source_identity", "CompiledIdentities"]
 
 
 def _source_hash(fn) -> str:
@@ -74,6 +75,28 @@ def source_identity(*dispatchers) -> str:
     return digest("|".join(digest("|".join(sorted(f"{d.py_func.__qualname__}:{_source_hash(d.py_func)}"
                                                      for d in _compiled_helpers(d0))))
                            for d0 in dispatchers))
+
+
+class CompiledIdentities:
+    """The two identities of a frozen record of compiled functions (a controller, a noise form,
+    a detector model), from its ``_identity(of)``, which applies ``of`` to its functions:
+
+    - ``identity``: by :func:`code_identity`; the key its engine is compiled under.
+    - ``source_identity``: by :func:`source_identity`; what the results ledger records.
+
+    Remembered per record (the functions of a frozen record never change).
+    """
+
+    def _identity(self, of) -> str:
+        raise NotImplementedError
+
+    @cached_property
+    def identity(self) -> str:
+        return self._identity(code_identity)
+
+    @cached_property
+    def source_identity(self) -> str:
+        return self._identity(source_identity)
 
 
 def _compiled_helpers(dispatcher) -> list:

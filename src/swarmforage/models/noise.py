@@ -29,18 +29,17 @@ Forms:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
 from typing import Callable
 
 from ..core.errors import ConfigError
-from ..core.jit import code_identity, digest, kernel_jit, source_identity
+from ..core.jit import CompiledIdentities, digest, kernel_jit
 from .comm import term_variance_original
 
 __all__ = ["NoiseForm", "NOISE_FORMS", "BUILT_IN", "register_noise_form", "noise_form"]
 
 
 @dataclass(frozen=True)
-class NoiseForm:
+class NoiseForm(CompiledIdentities):
     """One noise form: ``params(comm_config) -> tuple`` and either a compiled ``variance`` (a
     Gaussian form, aggregated per block) or a compiled ``reading`` (any other form, drawn per
     sample); see the module docstring.
@@ -61,19 +60,10 @@ class NoiseForm:
         """Whether the form is Gaussian (one aggregated draw per filter block) rather than drawn per sample."""
         return self.reading is None
 
-    @cached_property  # the functions of a frozen record never change
-    def identity(self) -> str:
-        """The identity of the compiled function and its helpers (:func:`~swarmforage.core.jit.code_identity`):
-        a form registered again under the same name with other code compiles another engine."""
-        return self._identity(code_identity)
-
-    @cached_property
-    def source_identity(self) -> str:
-        """The same over the functions' sources only (:func:`~swarmforage.core.jit.source_identity`),
-        wherever they were loaded from: what the results ledger records."""
-        return self._identity(source_identity)
-
     def _identity(self, of: Callable[..., str]) -> str:
+        """The identity (by ``of``) of the compiled function and its helpers: a form registered again
+        under the same name with other code compiles another engine
+        (:class:`~swarmforage.core.jit.CompiledIdentities`)."""
         kind = "variance" if self.gaussian else "reading"
         return digest(kind + ":" + of(self.variance if self.gaussian else self.reading))
 

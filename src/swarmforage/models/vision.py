@@ -24,11 +24,10 @@ whichever model a run uses, so a new model touches no file under ``engine/``.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
 from typing import Callable
 
 from ..core import rng
-from ..core.jit import code_identity, kernel_jit, source_identity
+from ..core.jit import CompiledIdentities, kernel_jit
 
 __all__ = ["DetectorPreset", "PRESETS", "stationary_p_s", "chain_next", "get_preset", "register_preset",
            "DetectorModel", "DETECTORS", "BUILT_IN", "register_detector", "detector_model", "markov_detect"]
@@ -90,7 +89,7 @@ def _always_draws(det: tuple) -> bool:
 
 
 @dataclass(frozen=True)
-class DetectorModel:
+class DetectorModel(CompiledIdentities):
     """One detector model: whether a target in view is seen at a vision update.
 
     Attributes
@@ -115,17 +114,10 @@ class DetectorModel:
     draws: Callable = _always_draws
     config: type | None = None
 
-    @cached_property  # the functions of a frozen record never change
-    def identity(self) -> str:
-        """The identity of ``detect`` and its helpers (:func:`~swarmforage.core.jit.code_identity`): a
-        model registered again under the same name with other code compiles another engine."""
-        return code_identity(self.detect)
-
-    @cached_property
-    def source_identity(self) -> str:
-        """The same over the functions' sources only (:func:`~swarmforage.core.jit.source_identity`),
-        wherever they were loaded from: what the results ledger records."""
-        return source_identity(self.detect)
+    def _identity(self, of: Callable[..., str]) -> str:
+        """The identity (by ``of``) of ``detect`` and its helpers: a model registered again under the
+        same name with other code compiles another engine (:class:`~swarmforage.core.jit.CompiledIdentities`)."""
+        return of(self.detect)
 
 
 #: name -> detector model; ``markov`` (the study's chain) is the default.
