@@ -39,7 +39,7 @@ Schema version 2 (``PRAGMA application_id`` = :data:`APPLICATION_ID`, ``PRAGMA u
             PRIMARY KEY (run_key, name))
     plugins(experiment TEXT, plugin TEXT,     -- the plug-ins (controller, noise form, detector) whose code
             identity TEXT,                    --   made an experiment's runs: "noise form laplace" and the
-            PRIMARY KEY (experiment, plugin)) --   16-hex identity of its compiled code (Plugins.identities)
+            PRIMARY KEY (experiment, plugin)) --   16-hex identity of its code's source (Plugins.identities)
 
 ``collected``, ``metrics`` and ``plugins`` were added to schema 2 later: they are optional tables
 (:data:`EXTRA_TABLES`), created by a writable :func:`open_store` when missing, so older
