@@ -32,7 +32,8 @@ runs in grid order, so finish it before reading its time).
 ``src/swarmforage/experiments/study_time.json`` (or PATH), which the ``reproduce`` report
 shows under "How long it took". It replaces the rows of the experiments measured now and keeps
 the others (so a full-size vision-foraging read back with ``--timestamps --record`` takes the
-place of its projection); each row says the code version and date it was measured at.
+place of its projection); each row says the code version and date it was measured at (a
+read-back: the versions of the code that made its runs).
 
 This takes hours of the machine's cores; run it when nothing else does, e.g.
 ``nohup .venv/bin/python benchmarks/bench_study_time.py --ledger study.sqlite > study_time.txt &``.
@@ -90,15 +91,17 @@ def _from_timestamps(args) -> None:
             continue
         gaps = [b - a for a, b in zip(stamps, stamps[1:])]
         active = sum(g for g in gaps if g <= args.pause * 1000) / 1000
-        sittings = 1 + sum(g > args.pause * 1000 for g in gaps)
+        pauses = sum(g > args.pause * 1000 for g in gaps)  # sittings ended and holds, alike
         full = len(get(name).specs(GridOptions(profile=args.profile)))
         rate = len(stamps) / active
-        took, note = active, f"full size over {sittings} sitting(s), from the ledger's timestamps"
+        took, note = active, f"full size, from the ledger's timestamps ({pauses} gaps over {args.pause:g} s left out)"
         if len(stamps) < full:
             took, note = full / rate, f"{len(stamps)} of {full} stored; projected"
         total += took
+        versions = [v for (v,) in db.execute("select distinct r.code_version from runs r join points p using (point) "
+                                             "where p.experiment = ? order by 1", (name,))]
         rows.append({"experiment": name, "runs": full, "wall_s": round(took, 1), "runs_per_s": round(rate, 3),
-                     "note": note})
+                     "note": note, "version": ", ".join(versions)})  # the code that made the runs, not this reader
         print(f"{name:<18}{full:>9}{took / 60:>10.1f} min{rate:>9.2f}  {note}", flush=True)
     print(f"{'total':<18}{'':>9}{total / 60:>10.1f} min ({total / 3600:.2f} h)")
     return rows
@@ -116,12 +119,12 @@ def _record(path: Path, rows: list[dict], args) -> None:
         record = json.loads(path.read_text())
     except (OSError, ValueError):
         record = {"rows": []}
-    new = {row["experiment"]: {**row, **measured} for row in rows}
+    new = {row["experiment"]: {**measured, **row} for row in rows}  # a row's own version (the runs') wins
     kept = [new.pop(row["experiment"], row) for row in record["rows"]]
     record.update({"date": measured["measured"], "version": measured["version"], "cores": os.cpu_count(),
                    "workers": args.workers, "profile": args.profile, "rows": kept + list(new.values())})
     record["total_s"] = round(sum(row["wall_s"] for row in record["rows"]), 1)
-    path.write_text(json.dumps(record, indent=1) + "\n")
+    path.write_text(json.dumps(record, indent=1, ensure_ascii=False) + "\n")
     print(f"recorded in {path}")
 
 
