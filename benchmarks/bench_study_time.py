@@ -121,8 +121,10 @@ def _record(path: Path, rows: list[dict], args) -> None:
         record = {"rows": []}
     new = {row["experiment"]: {**measured, **row} for row in rows}  # a row's own version (the runs') wins
     kept = [new.pop(row["experiment"], row) for row in record["rows"]]
-    record.update({"date": measured["measured"], "version": measured["version"], "cores": os.cpu_count(),
-                   "workers": args.workers, "profile": args.profile, "rows": kept + list(new.values())})
+    record.update({"cores": os.cpu_count(), "workers": args.workers, "profile": args.profile,
+                   "rows": kept + list(new.values())})
+    if "version" not in record or any("version" not in row for row in rows):  # measured now (a read-back keeps the record's date and version)
+        record.update({"date": measured["measured"], "version": measured["version"]})
     record["total_s"] = round(sum(row["wall_s"] for row in record["rows"]), 1)
     path.write_text(json.dumps(record, indent=1, ensure_ascii=False) + "\n")
     print(f"recorded in {path}")
