@@ -84,8 +84,10 @@ def _from_timestamps(args) -> None:
     total = 0.0
     rows = []
     for name in [n.strip() for n in args.experiments.split(",") if n.strip()]:
-        stamps = sorted(t for (t,) in db.execute(
-            "select r.finished_at from runs r join points p using (point) where p.experiment = ?", (name,)))
+        stored = db.execute("select r.finished_at, r.code_version from runs r join points p using (point) "
+                            "where p.experiment = ?", (name,)).fetchall()
+        stamps = sorted(t for t, _ in stored)
+        versions = sorted({v for _, v in stored})  # the code that made the runs, not this reader
         if len(stamps) < 2:
             print(f"{name:<18}{len(stamps):>9}  (too few stored runs)")
             continue
@@ -98,10 +100,8 @@ def _from_timestamps(args) -> None:
         if len(stamps) < full:
             took, note = full / rate, f"{len(stamps)} of {full} stored; projected"
         total += took
-        versions = [v for (v,) in db.execute("select distinct r.code_version from runs r join points p using (point) "
-                                             "where p.experiment = ? order by 1", (name,))]
         rows.append({"experiment": name, "runs": full, "wall_s": round(took, 1), "runs_per_s": round(rate, 3),
-                     "note": note, "version": ", ".join(versions)})  # the code that made the runs, not this reader
+                     "note": note, "version": ", ".join(versions)})
         print(f"{name:<18}{full:>9}{took / 60:>10.1f} min{rate:>9.2f}  {note}", flush=True)
     print(f"{'total':<18}{'':>9}{total / 60:>10.1f} min ({total / 3600:.2f} h)")
     return rows
