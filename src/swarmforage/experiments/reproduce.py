@@ -1,7 +1,8 @@
 """Reproduce the study: run every experiment, write every table and figure and a Markdown report.
 
-The report states each of the study's claims (:mod:`.claims`) with the study's number, ours
-with its 95 % CI, the verdict and the rule that decided it, one column pair per profile:
+The report states each of the study's claims (:mod:`.claims`: the quantitative statements of
+its section IV and figure captions) with the study's number, ours with its 95 % CI, the
+verdict (:data:`.claim_rules.VERDICTS`) and the rule that decided it, one column pair per profile:
 ``paper`` (the study's text) and ``original`` (the authors' code), so a reader sees what each
 gives. Under ``quick`` every experiment uses its :class:`~.base.QuickSettings` (fewer
 repetitions, coarser grids, shorter time limits), and the report lists them, so its verdicts
@@ -29,6 +30,7 @@ from ..executors import Executor
 from ..store import Store, open_store
 from ..version import code_version
 from .base import Experiment, GridOptions
+from .claim_rules import VERDICTS
 from .claims import ClaimResult, check_claims, claims_of
 from .figures import save_figure
 from .registry import get, names
@@ -151,10 +153,15 @@ def _summary(outcomes: list[ExperimentOutcome], profiles: Sequence[str]) -> list
     lines = ["## What reproduces and what does not", ""]
     for p in profiles:
         results = [c for o in outcomes if o.profile == p for c in o.claims]
-        counts = {v: sum(c.finding.verdict == v for c in results) for v in ("agrees", "differs", "not measured")}
+        counts = {v: sum(c.finding.verdict == v for c in results) for v in VERDICTS}
         differ = [c.claim.key for c in results if c.finding.verdict == "differs"]
-        lines.append(f"- **{p}** profile: {counts['agrees']} claims agree, {counts['differs']} differ, "
-                     f"{counts['not measured']} not measured" + (f"; differ: {', '.join(differ)}" if differ else ""))
+        lines.append(f"- **{p}** profile, {len(results)} claims: {counts['agrees']} agree, {counts['differs']} differ, "
+                     f"{counts['undecided']} undecided (the 95 % CI cannot tell), {counts['not measured']} not measured, "
+                     f"{counts['not testable']} not testable here" + (f"; differ: {', '.join(differ)}" if differ else ""))
+    lines += ["", "Verdicts: *agrees* / *differs* — our 95 % CI (with the rule's stated margin) supports / contradicts the "
+                  "study's statement; *undecided* — the CI holds both (more repetitions would decide); *not measured* — "
+                  "the runs lack a world, size or grid the statement needs, or censored runs leave it open; *not "
+                  "testable* — the statement has no quantity these runs record (the rule says why)."]
     return lines + [""]
 
 
@@ -215,8 +222,10 @@ def write_report(outcomes: list[ExperimentOutcome], quick: bool, elapsed: float,
     lines += _summary(outcomes, profiles)
     lines += _timings(outcomes)
     lines += ["## The study's claims", "",
-              "Ours: value [95 % CI]; `>=` / `<=` where censored runs make it a bound. Each claim's verdict follows "
-              "the rule in its row.", ""]
+              "Every quantitative statement of the study's section IV and figure captions. Ours: value [95 % CI]; "
+              "`>=` / `<=` where censored runs (or a subset of the worlds) make it a bound. Each claim's verdict "
+              "follows the rule in its row; the notes give the reading used where the study's words are ambiguous "
+              "and the other reading's verdict.", ""]
     head = "| claim | the study | " + " | ".join(f"ours ({p}) | verdict ({p})" for p in profiles) + " | rule |"
     by_key = {(o.profile, c.claim.key): c for o in outcomes for c in o.claims}
     errors = {(o.profile, o.experiment.name): o.error for o in outcomes if o.error}
