@@ -40,8 +40,8 @@ CLASSES = ("driving", "turning", "stopped at nest", "stopped elsewhere", "avoidi
 NEST_ZONE_M = 3.0
 
 
-def breakdown(cfg: SimConfig, seed: int, routes: np.ndarray, chunk: int = 8) -> tuple[float, dict[str, float]]:
-    """t_90 (s) and the seconds per robot (mean over robots) of each class up to the stopping pick.
+def breakdown(cfg: SimConfig, seed: int, routes: np.ndarray, chunk: int = 8) -> tuple[float, int, dict[str, np.ndarray]]:
+    """t_90 (s), the robot that made the stopping pick, and each robot's seconds in each class up to it.
 
     The mode classes come exact from ``RunResult.time_in_state``. The free time (modes
     ``acquiring`` / ``homing``) is split from the run sampled every ``chunk`` steps: a robot in a
@@ -51,8 +51,8 @@ def breakdown(cfg: SimConfig, seed: int, routes: np.ndarray, chunk: int = 8) -> 
     """
     sim = Simulation(cfg, seed, routes=routes)
     v, omega, dt = cfg.swarm.speed, cfg.swarm.turn_rate, cfg.run.dt
-    drive = turn = free_t = nest_free = 0.0
     pos, head = sim.positions.copy(), sim.headings.copy()
+    drive, turn, nest_free = np.zeros(len(pos)), np.zeros(len(pos)), np.zeros(len(pos))
     while not sim.done:
         steps = sim.advance(chunk)
         p, h, m = sim.positions, sim.headings, sim.modes
@@ -60,25 +60,24 @@ def breakdown(cfg: SimConfig, seed: int, routes: np.ndarray, chunk: int = 8) -> 
         d = np.hypot(*(p - pos).T)
         dh = np.abs(np.angle(np.exp(1j * (h - head))))
         in_place = free & (d < 0.1 * v * steps * dt)
-        drive += float(np.sum(np.minimum(d[free] / v, steps * dt)))
-        turn += float(np.sum(np.minimum(dh[in_place] / omega, steps * dt)))
-        free_t += float(np.sum(free)) * steps * dt
-        nest_free += float(np.sum(free & (np.hypot(*p.T) < NEST_ZONE_M) & (d < 0.1 * v * steps * dt))) * steps * dt
+        drive += np.where(free, np.minimum(d / v, steps * dt), 0.0)
+        turn += np.where(in_place, np.minimum(dh / omega, steps * dt), 0.0)
+        nest_free += np.where(in_place & (np.hypot(*p.T) < NEST_ZONE_M), steps * dt, 0.0)
         pos, head = p.copy(), h.copy()
     res = sim.result()
-    n = len(pos)
     st = res.state_time
-    exact_free = float(np.sum(st["acquiring"] + st["homing"] + st["searching"]))
-    stopped = max(0.0, exact_free - drive - turn)
-    nest_share = min(1.0, nest_free / stopped) if stopped > 0 else 0.0
-    out = {"driving": drive / n, "turning": turn / n, "stopped at nest": stopped * nest_share / n,
-           "stopped elsewhere": stopped * (1 - nest_share) / n, "avoiding": float(np.mean(st["avoiding"])),
-           "picking": float(np.mean(st["picking"])), "parked": float(np.mean(st["parked"]))}
-    return (res.t_90 if res.t_90 is not None else float("nan")), out
+    stopped = np.maximum(0.0, st["acquiring"] + st["homing"] + st["searching"] - drive - turn)
+    at_nest = np.minimum(stopped, nest_free)
+    out = {"driving": drive, "turning": turn, "stopped at nest": at_nest, "stopped elsewhere": stopped - at_nest,
+           "avoiding": st["avoiding"], "picking": st["picking"], "parked": st["parked"]}
+    t90 = res.t_90 if res.t_90 is not None else float("nan")
+    done = np.isfinite(res.pick_times)
+    last = int(res.picked_by[done][np.argmax(res.pick_times[done])])
+    return t90, last, out
 
 
-def plan_split(cfg: SimConfig, routes: np.ndarray) -> tuple[float, float, float]:
-    """The kinematic plan: makespan (s), mean drive time per robot (route length / v, s) and picking time per robot (s)."""
+def plan_split(cfg: SimConfig, routes: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+    """The kinematic plan: makespan (s) and per robot the straight-line drive to its last pick (s) and its picks' stops (s)."""
     problem = problem_from_config(cfg)
     rows = [[int(t) for t in row if t != PAD] for row in routes]
     span = makespan_s(problem, rows, plan_targets(cfg, 200))
@@ -87,8 +86,12 @@ def plan_split(cfg: SimConfig, routes: np.ndarray) -> tuple[float, float, float]
     for row in rows:  # arrival at a robot's j-th target = its driving so far + service·(j − 1)
         mine = [times[t] for t in row if t >= 0 and np.isfinite(times[t])]
         to_last.append(max(mine) - problem.service * (len(mine) - 1) if mine else 0.0)
-    picks = float(np.mean([sum(1 for t in row if t >= 0) for row in rows]))
-    return span, float(np.mean(to_last)), problem.service * picks
+    picks = np.array([sum(1 for t in row if t >= 0) for row in rows], dtype=float)
+    return span, np.array(to_last), problem.service * picks
+
+
+def _row(label: str, values: dict[str, float]) -> str:
+    return f"{label:<34}" + " ".join(f"{values.get(c, 0.0):>{max(8, len(c))}.1f}" for c in CLASSES)
 
 
 def main() -> None:
@@ -98,8 +101,7 @@ def main() -> None:
     ap.add_argument("--worlds", default=",".join(WORLDS_100))
     args = ap.parse_args()
     started = time.perf_counter()
-    head = f"{'world':<12} {'profile':<9} {'t_90':>7} {'plan':>6} " + " ".join(f"{c:>{max(8, len(c))}}" for c in CLASSES)
-    print(head)
+    print(f"{'world, profile: t_90 / plan makespan':<34}" + " ".join(f"{c:>{max(8, len(c))}}" for c in CLASSES))
     for profile in args.profiles.split(","):
         for name in args.worlds.split(","):
             cfg = SimConfig.from_profile(profile, world={"name": name}, controller={"kind": "alns"})
@@ -107,11 +109,14 @@ def main() -> None:
             span, plan_drive, plan_pick = plan_split(cfg, routes)
             got = [breakdown(cfg, s, routes) for s in range(args.seeds)]
             t90 = float(np.nanmean([g[0] for g in got]))
-            mean = {c: float(np.mean([g[1][c] for g in got])) for c in CLASSES}
-            print(f"{name:<12} {profile:<9} {t90:7.1f} {span:6.1f} " +
-                  " ".join(f"{mean[c]:>{max(8, len(c))}.1f}" for c in CLASSES), flush=True)
-            print(f"{'':<12} {'plan':<9} {'':>7} {'':>6} {plan_drive:8.1f} {0.0:8.1f} {0.0:15.1f} {0.0:17.1f} "
-                  f"{0.0:8.1f} {plan_pick:8.1f}")
+            print(f"{name} {profile}: t_90 {t90:.1f} s (seeds {', '.join(f'{g[0]:.1f}' for g in got)}), "
+                  f"plan {span:.1f} s")
+            print(_row("  mean robot", {c: float(np.mean([g[2][c].mean() for g in got])) for c in CLASSES}))
+            print(_row("  mean robot, plan", {"driving": float(plan_drive.mean()), "picking": float(plan_pick.mean())}))
+            print(_row("  stopping-pick robot", {c: float(np.mean([g[2][c][g[1]] for g in got])) for c in CLASSES}))
+            print(_row("  stopping-pick robot, plan", {"driving": float(np.mean([plan_drive[g[1]] for g in got])),
+                                                       "picking": float(np.mean([plan_pick[g[1]] for g in got]))}),
+                  flush=True)
     print(f"wall time {time.perf_counter() - started:.0f} s")
 
 
