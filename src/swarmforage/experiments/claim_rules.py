@@ -100,7 +100,7 @@ def fmt(e: Estimate, digits: int = 2) -> str:
     text = ("" if e.bound in (None, "?") else e.bound) + f"{e.value:.{digits}f}"
     if math.isfinite(e.low) and math.isfinite(e.high):
         text += f" [{e.low:.{digits}f}, {e.high:.{digits}f}]"
-    return text + (" (both censored: no bound)" if e.bound == "?" else "")
+    return text + (" (no bound: both sides censored or subsets)" if e.bound == "?" else "")
 
 
 def join(*parts: str) -> str:
