@@ -22,11 +22,19 @@ from typing import Callable
 import numpy as np
 
 from .config import ConfigError, SimConfig
+from .core.errors import PluginError, plugin_raised
 from .modes import DRIVE, GOAL_NEST, HOLD, NO_OVERRIDE
 from .result import RunResult
 from .version import code_version
 
-__all__ = ["simulate", "Simulation", "Progress", "NumbaBackend"]
+__all__ = ["simulate", "Simulation", "Progress", "NumbaBackend", "PluginError"]
+
+#: s; a compiled call of :meth:`NumbaBackend.advance` lasts about this long at most (between
+#: a half and twice it), so that Ctrl-C and SIGTERM, which Python handles between calls, end a
+#: run within a second. Results do not depend on it: a run is the same in any chunks.
+CALL_SECONDS = 0.1
+#: rad; the largest |heading| :meth:`Simulation.override` takes (the engine's exact wrap, engine.motion.WRAP_EXACT).
+MAX_OVERRIDE_HEADING = 1000.0 * 2.0 * math.pi
 
 
 @dataclass(frozen=True)
@@ -53,7 +61,19 @@ def engine_for(config: SimConfig, controller):
     from .models.noise import noise_form
     from .models.vision import detector_model
 
-    return compile_engine(controller, noise_form(config.comm.noise_form), detector_model(config.vision.detector))
+    return compile_engine(controller.for_config(config), noise_form(config.comm.noise_form),
+                          detector_model(config.vision.detector))
+
+
+def _call_plugin(controller, call: str, fn, *args, **kwargs):
+    """``fn(*args, **kwargs)``, a controller's Python function: what it raises becomes a one-line
+    :class:`PluginError` (a :class:`ConfigError` it raises on purpose passes unchanged)."""
+    try:
+        return fn(*args, **kwargs)
+    except ConfigError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - any failure of a plug-in's code
+        raise plugin_raised(controller.name, call, exc) from exc
 
 
 class NumbaRun:
@@ -67,10 +87,12 @@ class NumbaRun:
         self.controller = controller
         self.pr = build_params(config, seed)
         self.st = initial_state(config, self.pr)
-        self.cp = controller.params(config, prepared)
-        self.cs = controller.state(config, self.cp, self.pr.world.n, self.pr.world.T)
+        self.cp = _call_plugin(controller, "params(config, prepared)", controller.params, config, prepared)
+        self.cs = _call_plugin(controller, "state(config, cp, n, T)", controller.state, config, self.cp,
+                               self.pr.world.n, self.pr.world.T)
         self.engine = engine_for(config, controller)
         self.entry: Callable[..., int] | None = None  # the compiled run_until overload for these records, after the first advance
+        self.chunk = 64  # steps per compiled call, adapted to CALL_SECONDS (NumbaBackend.advance)
 
     @property
     def step_count(self) -> int:
@@ -79,6 +101,41 @@ class NumbaRun:
     @property
     def picked_count(self) -> int:
         return int(self.st.tallies.counters[1])  # engine.state.PICKED
+
+    def check(self) -> None:
+        """Raise the :class:`PluginError` of a plug-in fault the kernel recorded (``st.fault``), if any."""
+        if self.st.fault.fault_info[0] != 0:
+            raise fault_error(self.controller.name, self.st.fault, self.pr.world.T, self.pr.world.dt)
+
+
+_HOOK_NAMES = {1: "decide", 2: "broadcast", 3: "picked", 4: "delivered", 5: "bumped",
+               6: "a hook (broadcast, or an array written from Python)"}
+
+
+def fault_error(name: str, fault, T: int, dt: float) -> PluginError:
+    """The one-line :class:`PluginError` of the fault record ``fault`` (:class:`~swarmforage.engine.state.Fault`)."""
+    from .engine import state as S
+
+    code, robot, step, hook, iv = (int(v) for v in fault.fault_info)
+    fv = float(fault.fault_value[0])
+    who = _HOOK_NAMES.get(hook, "a hook")
+    at = f"for robot {robot} at step {step} (t = {step * dt:g} s)"
+    if code == S.FAULT_DECISION:
+        what = (f"{who} returned the decision {iv} {at}: must be a target index 0..{T - 1}, GOAL_NEST (-1), "
+                "GOAL_POINT (-2), DRIVE (-3) or HOLD (-5)")
+    elif code == S.FAULT_MODE:
+        what = f"{who} left the mode {iv} {at}: must be a mode code 0..5 (swarmforage.modes)"
+    elif code == S.FAULT_HEADING:
+        what = f"{who} left the heading {fv!r} {at}: must be a finite angle in rad"
+    elif code == S.FAULT_TURN:
+        what = f"{who} committed a turn of {fv!r} rad {at}: must be a finite angle (commit_turn)"
+    elif code == S.FAULT_SIGNAL:
+        what = f"{who} returned the signal {iv} {at}: must be 0 (SILENT), 1 (REPULSION) or 2 (ATTRACTION)"
+    elif code == S.FAULT_POINT:
+        what = f"{who} returned GOAL_POINT with the coordinate {fv!r} {at}: must be a finite point in m (go_to)"
+    else:
+        what = f"{who} left an unusable value (fault code {code}) {at}"
+    return PluginError(f"controller {name!r}: {what}", name, robot, step)
 
 
 def _compiled_overload(dispatcher, records):
@@ -106,13 +163,40 @@ class NumbaBackend:
         types the records: ~30 µs a call for these nested tuples of arrays); later calls go
         straight to that compiled overload (~3 µs), since a run's records never change type.
         Many short calls (collection at 1 Hz, the step API) stay cheap; results are the same.
+
+        It steps in compiled calls of about :data:`CALL_SECONDS` each (the number of steps per call
+        doubles or halves to stay there), returning to Python between them, so that Ctrl-C and
+        SIGTERM end even a long run promptly (a handler runs only between calls). A plug-in fault
+        the kernel found raises :class:`PluginError`.
         """
-        args = (run.st, run.pr, run.cs, run.cp, step_limit)
-        if run.entry is None:
-            k = run.engine.run_until(*args)
-            run.entry = _compiled_overload(run.engine.run_until, args[:4]) or run.engine.run_until
-            return int(k)
-        return int(run.entry(*args))
+        records = (run.st, run.pr, run.cs, run.cp)
+        k = run.step_count
+        if run.entry is None:  # the dispatcher compiles or loads the kernel: one short call
+            run.engine.run_until(*records, min(step_limit, k + 1))
+            run.entry = _compiled_overload(run.engine.run_until, records) or run.engine.run_until
+            run.check()
+        entry = run.entry
+        return self._chunked(run, step_limit, lambda limit: int(entry(*records, limit)))
+
+    @staticmethod
+    def _chunked(run: NumbaRun, step_limit: int, call: Callable[[int], int]) -> int:
+        """``call(limit)`` for limits of ``run.chunk`` steps up to ``step_limit``, until the run stops."""
+        k = run.step_count
+        while k < step_limit:
+            full = k + run.chunk <= step_limit  # a whole chunk: its time says how long chunks take
+            limit = k + run.chunk if full else step_limit
+            t0 = time.perf_counter()
+            call(limit)
+            spent = time.perf_counter() - t0
+            run.check()
+            k = run.step_count
+            if k < limit:  # the stopping rule held
+                break
+            if full and spent < 0.5 * CALL_SECONDS:
+                run.chunk = min(run.chunk * 2, 1 << 40)
+            elif spent > 2.0 * CALL_SECONDS:
+                run.chunk = max(1, run.chunk // 2)
+        return k
 
     def advance_collecting(self, run: NumbaRun, step_limit: int, collector) -> int:
         """:meth:`advance` with ``collector``'s built-in reporters sampled inside the kernel
@@ -122,23 +206,32 @@ class NumbaBackend:
         loop = sampling_loop(run.engine.run_until)
         snap = collector.snapshot
         rows = collector.kernel_rows(run.pr.world.max_steps)
-        while True:
-            r = loop(run.st, run.pr, run.cs, run.cp, step_limit, collector.every, *snap.kernel_args(), rows)
-            collector.take_rows(rows[:r])
-            if r < rows.shape[0]:
-                return run.step_count
+
+        def call(limit: int) -> int:  # one chunk (as advance), however many buffers of rows it fills
+            while True:
+                r = loop(run.st, run.pr, run.cs, run.cp, limit, collector.every, *snap.kernel_args(), rows)
+                run.check()
+                collector.take_rows(rows[:r])
+                if r < rows.shape[0]:
+                    return run.step_count
+
+        return self._chunked(run, step_limit, call)
 
     def sense(self, run: NumbaRun) -> None:
         """The first half of the next step (vision, broadcasts, hearing); :meth:`act` finishes it."""
         run.engine.sense(run.st, run.pr, run.cs, run.cp)
+        run.check()
 
     def act(self, run: NumbaRun) -> None:
         """The second half of the step :meth:`sense` began (decisions and motion)."""
         run.engine.act(run.st, run.pr, run.cs, run.cp)
+        run.check()
 
     def act_sense(self, run: NumbaRun) -> bool:
         """:meth:`act`, then :meth:`sense` of the next step unless the run stops (one call); returns whether it sensed."""
-        return bool(run.engine.act_sense(run.st, run.pr, run.cs, run.cp))
+        sensed = bool(run.engine.act_sense(run.st, run.pr, run.cs, run.cp))
+        run.check()
+        return sensed
 
     def result(self, run: NumbaRun, recording=None) -> RunResult:
         from .engine.state import DELIVERED, PICKED, STEP
@@ -203,7 +296,7 @@ class Simulation:
             options = {"routes": routes} if routes is not None else {}
             if prepare_progress is not None:
                 options["progress"] = prepare_progress
-            prepared = self.controller.prepare(config, **options)
+            prepared = _call_plugin(self.controller, "prepare(config)", self.controller.prepare, config, **options)
         self.backend = backend or NumbaBackend()
         self._run = self.backend.prepare(config, self.seed, self.controller, prepared)
         self._collector = None
@@ -309,8 +402,10 @@ class Simulation:
                 decision in (GOAL_NEST, DRIVE, HOLD) or 0 <= decision < self._run.pr.world.T):
             raise ConfigError("decision", decision, f"must be a target index 0..{self._run.pr.world.T - 1}, "
                               "GOAL_NEST, DRIVE or HOLD")
-        if heading is not None and not (isinstance(heading, (int, float)) and math.isfinite(heading)):
-            raise ConfigError("heading", heading, "must be a finite angle in rad")
+        if heading is not None and not (isinstance(heading, (int, float, np.integer, np.floating))
+                                        and not isinstance(heading, bool) and math.isfinite(heading)
+                                        and abs(heading) <= MAX_OVERRIDE_HEADING):
+            raise ConfigError("heading", heading, f"must be a finite angle in rad, |heading| <= {MAX_OVERRIDE_HEADING:g}")
         idx = np.atleast_1d(np.asarray(robots, dtype=np.int64))
         if idx.size and (idx.min() < 0 or idx.max() >= n):
             raise ConfigError("robots", robots, f"must be robot indices 0..{n - 1}")
@@ -396,6 +491,28 @@ class Simulation:
     def controller_state(self):
         """The controller's own state record (its per-robot arrays, writable: a controller fed from Python reads them)."""
         return self._run.cs
+
+    @property
+    def controller_views(self) -> dict[str, np.ndarray]:
+        """The controller's own state, read-only: ``{field: array}`` of its state record (``cs``).
+
+        A field of a nested record is named with dots (``"base.p_t"`` for a wrapped controller's);
+        a number field is a 0-d array. E.g. ``sim.controller_views["p_t"]`` is RepAtt's (n,)
+        tumble probability of each robot's last search step.
+        """
+        out: dict[str, np.ndarray] = {}
+
+        def add(prefix: str, record) -> None:
+            for name, value in record._asdict().items():
+                if hasattr(value, "_asdict"):
+                    add(f"{prefix}{name}.", value)
+                elif isinstance(value, np.ndarray):
+                    out[prefix + name] = _readonly(value)
+                else:
+                    out[prefix + name] = _readonly(np.asarray(value))
+
+        add("", self._run.cs)
+        return out
 
     @property
     def seen(self) -> list[np.ndarray]:

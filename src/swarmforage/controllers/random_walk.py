@@ -36,7 +36,7 @@ def state(config, cp, n: int, T: int) -> TumbleState:
 
 
 @kernel_jit(inline="always")
-def decide(i, k_step, st, pr, cs, cp):
+def decide(i, key, st, pr, cs, cp):
     """Home, acquire, or search tumbling with ``P_b`` (Algorithm 1 with G_r = G_a = 1)."""
     goal = home_or_acquire(i, st, pr, cp.home_none_left)
     if goal != -3:  # modes.DRIVE: searching
@@ -44,7 +44,7 @@ def decide(i, k_step, st, pr, cs, cp):
     st.swarm.mode[i] = SEARCH
     st.swarm.aiming[i] = False
     cs.p_t[i] = cp.p_b
-    return tumble(i, k_step, cp.p_b, cp.tumble_mu, cp.tumble_sigma, st, pr)
+    return tumble(i, key, cp.p_b, cp.tumble_mu, cp.tumble_sigma, st, pr)
 
 
 CONTROLLER = Controller(name="rw", config=RandomWalkConfig, params=params, state=state, decide=decide,

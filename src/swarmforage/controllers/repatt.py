@@ -109,7 +109,7 @@ def broadcast(i, st, pr, cs, cp):
 
 
 @kernel_jit(inline="always")
-def decide(i, k_step, st, pr, cs, cp):
+def decide(i, key, st, pr, cs, cp):
     """Home, acquire, or search with the RepAtt tumble probability (Algorithm 1)."""
     goal = home_or_acquire(i, st, pr, cp.home_none_left)
     if goal != -3:  # modes.DRIVE: searching
@@ -120,7 +120,7 @@ def decide(i, k_step, st, pr, cs, cp):
     p_t = tumble_probability(cp.p_b, se.dI[0, i], se.dI[1, i], se.cnt[0, i] > 0, se.cnt[1, i] > 0, cp.a_m, cp.a_d,
                              cp.r_m, cp.r_d)
     cs.p_t[i] = p_t
-    return tumble(i, k_step, p_t, cp.tumble_mu, cp.tumble_sigma, st, pr)
+    return tumble(i, key, p_t, cp.tumble_mu, cp.tumble_sigma, st, pr)
 
 
 def label(config) -> str:

@@ -54,7 +54,7 @@ def state(config, cp, n: int, T: int) -> RouteState:
 
 
 @kernel_jit(inline="always")
-def decide(i, k_step, st, pr, cs, cp):
+def decide(i, key, st, pr, cs, cp):
     """The next waypoint of robot ``i``'s plan (deliver at nest stops, skip picked targets), then park."""
     routes = cp.routes
     route_pos = cs.route_pos

@@ -10,12 +10,23 @@ Per step (SPEC §3–5), in this order — the phases are the engine's:
 
    a. **finish committed motion**: the pick stop, the pause before a turn, a committed
       in-place turn, an escape run after a bump;
-   b. **decide** (the controller's ``decide``, or the step API's override): head for a target
-      or the nest, drive straight, or nothing more this step;
+   b. **decide** (the controller's ``decide``, or the step API's override): head for a target,
+      the nest or a point (``GOAL_POINT``), drive straight, or nothing more this step; if the
+      delivered counter rose during ``decide``, the controller's ``delivered`` event;
    c. **steer**: toward the goal point, grabbing a target in reach (then the controller's
       ``picked``);
    d. **drive and collide**: one step ahead unless the move would overlap; a bump on the
-      front half begins an avoidance (turn, then an escape run).
+      front half begins an avoidance (turn, then an escape run), then the ``bumped`` event.
+
+Plug-in output is checked where it is cheap (a few comparisons per hook call): after each
+controller hook, the decision (a target index below ``T`` or a named decision), the robot's
+mode code, its heading and committed turn (finite) and, for ``GOAL_POINT``, the point
+(finite); each broadcast signal (0..2) before it is tallied; each robot's mode before its
+time is booked, and its heading (finite). The first failure is written to ``st.fault`` (code, robot, step, hook,
+value), the robot loop returns at once and the run loop stops after that step; the Python
+caller turns it into a one-line :class:`~swarmforage.core.errors.PluginError`
+(:meth:`swarmforage.simulation.NumbaRun.check`). Nothing of another robot is written with a
+bad value: no index out of bounds, no NaN position.
 
 The engine names no controller: :func:`compile_engine` builds ``step`` and ``run_until``
 as closures over a controller's compiled functions and flags
@@ -47,12 +58,14 @@ from .avoidance import avoidance_turn
 from ..core import rng
 from ..core.jit import kernel_jit
 from ..models.comm import filter_sample, sound_sums
-from ..modes import ACQUIRE, AVOID, DRIVE, GOAL_NEST, HOLD, HOME, NO_OVERRIDE, PARKED, PICK, SEARCH
+from ..modes import (ACQUIRE, ATTRACTION, AVOID, DRIVE, GOAL_NEST, GOAL_POINT, HOLD, HOME, NO_OVERRIDE, PARKED, PICK,
+                     SEARCH)
 from .motion import blocking_obstacle, clamp_turn, refresh_neighbours, wrap
 from .perception import make_update_vision
-from .state import PICKED, STEP
+from .state import (DELIVERED, FAULT_DECISION, FAULT_HEADING, FAULT_MODE, FAULT_POINT, FAULT_SIGNAL, FAULT_TURN,
+                    HOOK_ANY, HOOK_BROADCAST, HOOK_BUMPED, HOOK_DECIDE, HOOK_DELIVERED, HOOK_PICKED, PICKED, STEP)
 
-__all__ = ["Engine", "compile_engine", "begin_avoidance", "grab"]
+__all__ = ["Engine", "compile_engine", "begin_avoidance", "grab", "robot_output_ok", "report_fault"]
 
 ESCAPE = -4  # internal goal: the escape run after a bump, straight ahead, counting down
 
@@ -111,6 +124,76 @@ def grab(i, t, k, picked, pick_time, picked_by, counters, carried, picks, seen, 
     aiming[i] = False
 
 
+@kernel_jit(inline="always")
+def robot_output_ok(i, goal, T, mode, heading, turn_left, goal_xy):
+    """Whether what a controller hook left for robot ``i`` is usable (the cheap checks, after every hook call).
+
+    ``goal`` is a decision (``0 <= goal < T``, ``GOAL_NEST``, ``GOAL_POINT`` with a finite
+    point, ``DRIVE`` or ``HOLD``), ``mode[i]`` a mode code (0..``PARKED``), ``heading[i]`` and
+    ``turn_left[i]`` finite (``x − x == 0`` is false for NaN and ±inf).
+    """
+    if not (goal < T and (goal >= GOAL_POINT or goal == DRIVE or goal == HOLD)):
+        return False
+    m = mode[i]
+    if m < 0 or m > PARKED:
+        return False
+    h = heading[i]
+    a = turn_left[i]
+    if not (h - h == 0.0 and a - a == 0.0):
+        return False
+    if goal == GOAL_POINT:
+        x = goal_xy[0, i]
+        y = goal_xy[1, i]
+        return x - x == 0.0 and y - y == 0.0
+    return True
+
+
+@kernel_jit
+def report_fault(i, k, hook, goal, T, mode, heading, turn_left, goal_xy, fault_info, fault_value):
+    """Record (once: the first fault stays) why :func:`robot_output_ok` failed for robot ``i`` in step ``k``."""
+    if fault_info[0] != 0:
+        return
+    code = 0
+    iv = 0
+    fv = 0.0
+    if not (goal < T and (goal >= GOAL_POINT or goal == DRIVE or goal == HOLD)):
+        code = FAULT_DECISION
+        iv = goal
+        fv = float(goal)
+    elif mode[i] < 0 or mode[i] > PARKED:
+        code = FAULT_MODE
+        iv = mode[i]
+        fv = float(mode[i])
+    elif not heading[i] - heading[i] == 0.0:
+        code = FAULT_HEADING
+        fv = heading[i]
+    elif not turn_left[i] - turn_left[i] == 0.0:
+        code = FAULT_TURN
+        fv = turn_left[i]
+    else:
+        code = FAULT_POINT
+        fv = goal_xy[0, i] if not goal_xy[0, i] - goal_xy[0, i] == 0.0 else goal_xy[1, i]
+    fault_info[0] = code
+    fault_info[1] = i
+    fault_info[2] = k
+    fault_info[3] = hook
+    fault_info[4] = iv
+    fault_value[0] = fv
+
+
+@kernel_jit
+def report_signal_fault(i, k, signal, fault_info, fault_value):
+    """Record (once) that ``broadcast`` returned ``signal`` (not 0..2) for robot ``i`` in step ``k``."""
+    if fault_info[0] != 0:
+        return
+    fault_info[0] = FAULT_SIGNAL
+    fault_info[1] = i
+    fault_info[2] = k
+    fault_info[3] = HOOK_BROADCAST
+    fault_info[4] = signal
+    fault_value[0] = float(signal)
+
+
 class Engine(NamedTuple):
     """The compiled kernel of one (controller, noise form): ``step(st, pr, cs, cp)`` and ``run_until(st, pr, cs, cp, limit)``.
 
@@ -147,6 +230,11 @@ def _build(controller, noise, detector, label: str) -> Engine:
     decide = controller.decide
     broadcast = controller.broadcast
     picked_hook = controller.picked
+    delivered_hook = controller.delivered
+    bumped_hook = controller.bumped
+    # compile-time constants: a controller without the event pays nothing for it
+    has_delivered = not controller.default_hook("delivered")
+    has_bumped = not controller.default_hook("bumped")
     uses_sound = bool(controller.uses_sound)
     uses_vision = bool(controller.uses_vision)
     may_abandon = bool(controller.may_abandon)
@@ -170,6 +258,9 @@ def _build(controller, noise, detector, label: str) -> Engine:
         turn_left = sw.turn_left
         override = sw.override
         override_heading = sw.override_heading
+        goal_xy = sw.goal_xy
+        fault_info = st.fault.fault_info
+        fault_value = st.fault.fault_value
         counters = st.tallies.counters
         dist = st.tallies.dist
         tis = st.tallies.tis
@@ -185,10 +276,14 @@ def _build(controller, noise, detector, label: str) -> Engine:
         pw = pr.world
         targets = pw.targets
         n = pw.n
+        T = pw.T
         has_override = counters[STEP] == override_at_step(override)
         refresh_neighbours(xy, nbr, nbr_cnt, wk.nbr_at, pw.nbr_reach2, pw.nbr_move2)
         for i in range(n):
             m = mode[i]
+            if m < 0 or m > PARKED or not heading[i] - heading[i] == 0.0:  # written by a hook after this robot's last check (broadcast)
+                report_fault(i, k, HOOK_ANY, HOLD, T, mode, heading, turn_left, goal_xy, fault_info, fault_value)
+                return
             tis[i, m] += 1
             if m == PARKED:
                 continue
@@ -217,16 +312,33 @@ def _build(controller, noise, detector, label: str) -> Engine:
                 if has_override and override[i] != NO_OVERRIDE:
                     goal = apply_override(i, override[i], override_heading[i], mode, aiming, heading)
                 else:
+                    d0 = 0
+                    if has_delivered:
+                        d0 = counters[DELIVERED]
                     goal = decide(i, k_step, st, pr, cs, cp)
+                    if not robot_output_ok(i, goal, T, mode, heading, turn_left, goal_xy):
+                        report_fault(i, k, HOOK_DECIDE, goal, T, mode, heading, turn_left, goal_xy, fault_info,
+                                     fault_value)
+                        return
+                    if has_delivered:
+                        if counters[DELIVERED] != d0:
+                            delivered_hook(i, counters[DELIVERED] - d0, st, pr, cs, cp)
+                            if not robot_output_ok(i, goal, T, mode, heading, turn_left, goal_xy):
+                                report_fault(i, k, HOOK_DELIVERED, goal, T, mode, heading, turn_left, goal_xy,
+                                             fault_info, fault_value)
+                                return
                 if goal == HOLD:
                     continue
-            if goal >= GOAL_NEST:
-                # c. steer: head for a point, the nest or a target
+            if goal >= GOAL_POINT:
+                # c. steer: head for a target, the nest or a point
                 gx = 0.0
                 gy = 0.0
                 if goal >= 0:
                     gx = targets[goal, 0]
                     gy = targets[goal, 1]
+                elif goal == GOAL_POINT:
+                    gx = goal_xy[0, i]
+                    gy = goal_xy[1, i]
                 dx = gx - xy[0, i]
                 dy = gy - xy[1, i]
                 err = wrap(math.atan2(dy, dx) - heading[i])
@@ -236,6 +348,10 @@ def _build(controller, noise, detector, label: str) -> Engine:
                              st.tallies.picks, st.senses.seen, seen_list, seen_cnt, mode, pick_left, aiming, pw.dt,
                              pw.pick_steps)
                         picked_hook(i, goal, st, pr, cs, cp)
+                        if not robot_output_ok(i, HOLD, T, mode, heading, turn_left, goal_xy):
+                            report_fault(i, k, HOOK_PICKED, HOLD, T, mode, heading, turn_left, goal_xy, fault_info,
+                                         fault_value)
+                            return
                     # else: taken by another robot; wait here for the next vision update
                     continue
                 if abs(err) > pw.turn_threshold:  # turn in place toward the goal
@@ -271,6 +387,12 @@ def _build(controller, noise, detector, label: str) -> Engine:
                     begin_avoidance(i, rel, rng.robot_key(k_step, i), mode, sw.avoid_from, aiming, turn_left,
                                     pause_left, run_left, pw.escape_every_bump, may_abandon, pw.abandon_p,
                                     pw.pause_steps, pw.escape_min, pw.escape_max)
+                    if has_bumped:
+                        bumped_hook(i, rel, st, pr, cs, cp)
+                        if not robot_output_ok(i, HOLD, T, mode, heading, turn_left, goal_xy):
+                            report_fault(i, k, HOOK_BUMPED, HOLD, T, mode, heading, turn_left, goal_xy, fault_info,
+                                         fault_value)
+                            return
 
     if gaussian:
         def hear(k_step, xy, bcast, se, pc):
@@ -296,9 +418,13 @@ def _build(controller, noise, detector, label: str) -> Engine:
         bct = st.tallies.bct
         for i in range(n):
             b = broadcast(i, st, pr, cs, cp)
+            if b != 0:
+                if b < 0 or b > ATTRACTION:  # would be booked into another robot's tallies
+                    report_signal_fault(i, st.tallies.counters[STEP], b, st.fault.fault_info, st.fault.fault_value)
+                    b = 0
+                else:
+                    bct[i, b - 1] += 1
             bcast[i] = b
-            if b > 0:
-                bct[i, b - 1] += 1
         pc = pr.comm
         wk = st.work
         xy = st.swarm.xy
@@ -352,17 +478,25 @@ def _build(controller, noise, detector, label: str) -> Engine:
         """:func:`act`, then :func:`sense` of the next step unless the run stops; returns whether it sensed."""
         act(st, pr, cs, cp)
         counters = st.tallies.counters
-        if counters[STEP] < pr.world.max_steps and counters[PICKED] < pr.world.stop_count:
+        if counters[STEP] < pr.world.max_steps and counters[PICKED] < pr.world.stop_count \
+                and st.fault.fault_info[0] == 0:
             sense(st, pr, cs, cp)
             return True
         return False
 
     def run_until(st, pr, cs, cp, step_limit):
-        """Step until ``stop_count`` targets are picked or ``step_limit`` steps are done; returns the step count."""
+        """Step until ``stop_count`` targets are picked or ``step_limit`` steps are done; returns the step count.
+
+        A plug-in fault (``st.fault``) ends the loop after its step; it then returns
+        ``step_limit``, so that a loop around this one ends too (the caller reads the fault).
+        """
         counters = st.tallies.counters
         stop_count = pr.world.stop_count
-        while counters[STEP] < step_limit and counters[PICKED] < stop_count:
+        fault_info = st.fault.fault_info
+        while counters[STEP] < step_limit and counters[PICKED] < stop_count and fault_info[0] == 0:
             step(st, pr, cs, cp)
+        if fault_info[0] != 0:
+            return step_limit
         return counters[STEP]
 
     # One cache index file per (controller, noise form, detector), each with the identity of its

@@ -15,14 +15,35 @@ PI = math.pi
 TWO_PI = 2.0 * math.pi
 
 
+#: rad; below this magnitude :func:`wrap` adds or subtracts 2π step by step (at most 1,000 times),
+#: which is bit for bit what every run has done; beyond it, one ``fmod``. No angle of a valid
+#: configuration comes near it (a tumble of 3600° std would need a normal draw beyond 100σ).
+WRAP_EXACT = 1000.0 * TWO_PI
+
+
 @kernel_jit
 def wrap(a):
-    """Angle wrapped to [−π, π) by adding or subtracting 2π (exact for the small angles of a step)."""
-    while a >= PI:
-        a -= TWO_PI
-    while a < -PI:
-        a += TWO_PI
-    return a
+    """Angle ``a`` (rad) wrapped to [−π, π); NaN if ``a`` is not finite. Bounded work for any input.
+
+    For ``|a| < WRAP_EXACT``: ``a ∓ 2π`` repeated until in range (exact for the small angles
+    of a step, and the results every run was made with). Beyond: ``a − 2π·⌊(a + π)/2π⌋``,
+    clamped into range — one operation, so a huge heading written by a plug-in cannot hang a
+    run. ±inf and NaN give NaN (the engine's plug-in checks report it, engine.kernel).
+    """
+    if -WRAP_EXACT < a < WRAP_EXACT:
+        while a >= PI:
+            a -= TWO_PI
+        while a < -PI:
+            a += TWO_PI
+        return a
+    if not math.isfinite(a):
+        return math.nan
+    r = a - TWO_PI * math.floor((a + PI) / TWO_PI)  # = a mod 2π shifted into [−π, π), up to rounding
+    if r >= PI:  # rounding of a huge a: clamp into range
+        r -= TWO_PI
+    if not -PI <= r < PI:
+        r = 0.0 if not -PI <= r - TWO_PI < PI else r - TWO_PI
+    return r
 
 
 @kernel_jit

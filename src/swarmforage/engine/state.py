@@ -31,6 +31,11 @@ ROBOT_SKIN = 1.0  # m; robot neighbour lists reach 2r + this, rebuilt after a mo
 # Named counters: indices of Tallies.counters.
 STEP, PICKED, DELIVERED = 0, 1, 2
 
+# Fault codes (Fault.fault_info[0]): what a plug-in returned or wrote that the engine refuses.
+FAULT_NONE, FAULT_DECISION, FAULT_MODE, FAULT_HEADING, FAULT_TURN, FAULT_SIGNAL, FAULT_POINT = 0, 1, 2, 3, 4, 5, 6
+# The controller function that was called last when it was found (Fault.fault_info[3]).
+HOOK_DECIDE, HOOK_BROADCAST, HOOK_PICKED, HOOK_DELIVERED, HOOK_BUMPED, HOOK_ANY = 1, 2, 3, 4, 5, 6
+
 
 class WorldParams(NamedTuple):
     seed: np.uint64
@@ -104,6 +109,7 @@ class Swarm(NamedTuple):
     carried: np.ndarray  # (n,) int64
     override: np.ndarray  # (n + 1,) int64 decision replacing the controller's (modes.NO_OVERRIDE: none); last entry: the step they are for
     override_heading: np.ndarray  # (n,) rad set with the override before acting (NaN: keep)
+    goal_xy: np.ndarray  # (2, n) m, the point a robot steers to when its decision is modes.GOAL_POINT (NaN: none set)
 
 
 class Senses(NamedTuple):
@@ -155,12 +161,26 @@ class Work(NamedTuple):
     nbr_at: np.ndarray  # (2, n) m, where each robot was at the last build (NaN: not yet)
 
 
+class Fault(NamedTuple):
+    """The first plug-in output the engine refused (engine.kernel's checks); all zero while there is none.
+
+    ``fault_info``: ``[code, robot, step, hook, int value]`` — ``code`` one of the ``FAULT_*``
+    codes (0: none), ``hook`` one of the ``HOOK_*`` codes; ``fault_value``: the offending
+    number as a float (a heading, an angle, a coordinate; the int value again otherwise).
+    A run with a fault stops at the end of that step; its state is not a valid run any more.
+    """
+
+    fault_info: np.ndarray  # (5,) int64
+    fault_value: np.ndarray  # (1,) float64
+
+
 class State(NamedTuple):
     swarm: Swarm
     senses: Senses
     targets: TargetState
     tallies: Tallies
     work: Work
+    fault: Fault
 
 
 def engine_behaviour(config: SimConfig) -> dict:
@@ -228,7 +248,7 @@ def initial_state(config: SimConfig, params: Params) -> State:
         xy=np.ascontiguousarray(starts[:, :2].T, dtype=np.float64), heading=heading.astype(np.float64),
         mode=i(n), avoid_from=i(n), turn_left=f(n), aiming=np.zeros(n, dtype=np.bool_), pause_left=i(n),
         run_left=f(n), pick_left=i(n), carried=i(n), override=np.full(n + 1, NO_OVERRIDE, dtype=np.int64),
-        override_heading=np.full(n, np.nan))
+        override_heading=np.full(n, np.nan), goal_xy=np.full((2, n), np.nan))
     senses = Senses(
         seen=np.zeros((n, T), dtype=np.uint8), seen_list=i(n, T), seen_cnt=i(n), bcast=i(n), S=f(2, n),
         V=f(2, n), W=f(2, n), R=f(2, n), cnt=i(2, n), blk_sum=f(2, n), blk_var=f(2, n), blk_cnt=i(n), prev=f(2, n),
@@ -240,4 +260,5 @@ def initial_state(config: SimConfig, params: Params) -> State:
         cos_h=f(n), sin_h=f(n), trig_h=np.full(n, np.nan), scratch=i(T), cand=i(n, T), cand_cnt=i(n),
         cand_at=np.full((2, n), np.nan), pair_d=f(n, n), pair_e=f(n, n), pair_at=np.full(n, -2, dtype=np.int64),
         nbr=i(n, n), nbr_cnt=i(n), nbr_at=np.full((2, n), np.nan))
-    return State(swarm, senses, targets, tallies, work)
+    fault = Fault(fault_info=i(5), fault_value=f(1))
+    return State(swarm, senses, targets, tallies, work, fault)
