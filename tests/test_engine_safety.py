@@ -168,7 +168,7 @@ def test_cli_nan_heading_is_one_line_exit_2_and_stops_at_once():
     err = [line for line in proc.stderr.splitlines() if "error" in line]
     assert proc.returncode == 2, proc.stderr
     assert "Traceback" not in proc.stderr and len(err) == 1, proc.stderr
-    assert re.search(r"controller 'faulty': decide left the heading nan for robot 2 at step \d+ \(t = ", err[0]), err
+    assert re.search(r"controller 'faulty': decide left the heading nan for robot 0 at step \d+ \(t = ", err[0]), err
     assert proc.stdout == ""  # no result stored or printed for a run that went wrong
 
 
