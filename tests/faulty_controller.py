@@ -116,3 +116,18 @@ def broadcast(i, st, pr, cs, cp):
 
 FAULTY = Controller(name="faulty", config=FaultyConfig, params=params, state=state, prepare=prepare, decide=decide,
                     broadcast=broadcast, uses_sound=True, uses_vision=False)
+
+
+@dataclass(frozen=True)
+class BrokenConfig:
+    kind: str = "broken"
+
+
+@kernel_jit(inline="always")
+def broken_decide(i, key, st, pr, cs, cp):
+    return cp.nope  # FaultyParams has no field 'nope': numba cannot type this
+
+
+#: A controller whose decide does not compile.
+BROKEN = Controller(name="broken", config=BrokenConfig, params=lambda config, prepared=None: FaultyParams(0, 0, 0),
+                    decide=broken_decide, uses_vision=False)

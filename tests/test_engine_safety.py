@@ -30,10 +30,11 @@ from swarmforage.controllers import register_controller
 from swarmforage.core.errors import PluginError
 from swarmforage.engine.motion import WRAP_EXACT, wrap
 from swarmforage.modes import DRIVE
-from tests.faulty_controller import FAULTY
+from tests.faulty_controller import BROKEN, FAULTY
 
 ROOT = Path(__file__).resolve().parents[1]
 register_controller(FAULTY)
+register_controller(BROKEN)
 
 
 def faulty(fault="none", robot=2, at_step=10, raise_in="", max_time=30.0):
@@ -151,6 +152,16 @@ def test_a_controller_function_that_raises_is_one_line(where):
     assert "raised ZeroDivisionError: division by zero at " in msg and "faulty_controller.py:" in msg
 
 
+def test_a_controller_that_does_not_compile_is_one_line():
+    cfg = SimConfig.from_dict({"controller": {"kind": "broken"}, "swarm": {"n_robots": 4}})
+    sim = Simulation(cfg, 1)
+    with pytest.raises(PluginError) as info:
+        sim.advance(5)
+    msg = str(info.value)
+    assert "\n" not in msg and msg.startswith("controller 'broken': its compiled functions do not compile: ")
+    assert "nope" in msg and "faulty_controller.py" in msg, msg
+
+
 # -------------------------------------------------------------------------------------- the command
 def _env():
     env = dict(os.environ)
@@ -191,8 +202,9 @@ _LONG_RUN = textwrap.dedent("""
 
     signal.signal(signal.SIGTERM, on_term)
     from swarmforage.controllers import register_controller
-    from tests.faulty_controller import FAULTY
+    from tests.faulty_controller import BROKEN, FAULTY
     register_controller(FAULTY)
+register_controller(BROKEN)
     base = {"controller": {"kind": "faulty"}, "swarm": {"n_robots": 36}}
     simulate(SimConfig.from_dict({**base, "run": {"max_time": 5.0}}), 1)  # compile (or load) first
     print("ready", flush=True)

@@ -138,6 +138,26 @@ def fault_error(name: str, fault, T: int, dt: float) -> PluginError:
     return PluginError(f"controller {name!r}: {what}", name, robot, step)
 
 
+def _compiling(run: NumbaRun, dispatcher, *args):
+    """``dispatcher(*args)``, a call that may compile the engine around the run's controller: a
+    controller whose compiled functions numba cannot compile is a one-line :class:`PluginError`
+    (numba's message names the function, the line and what it could not type)."""
+    try:
+        return dispatcher(*args)
+    except Exception as exc:
+        from numba.core.errors import NumbaError
+
+        if not isinstance(exc, NumbaError):
+            raise
+        lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
+        what = next((ln for ln in lines if not ln.startswith(("Failed in", "During:", "- Resolution", "No implementation",
+                                                               "Rewrite", "File", "^"))), "")
+        where = next((ln for ln in reversed(lines) if ln.startswith("File ")), "")
+        where = f" ({where})" if where else ""
+        raise PluginError(f"controller {run.controller.name!r}: its compiled functions do not compile: "
+                          f"{type(exc).__name__}: {what}{where}", run.controller.name) from None
+
+
 def _compiled_overload(dispatcher, records):
     """The entry point of ``dispatcher``'s overload for these records (``None`` if it has none)."""
     from numba import typeof
@@ -172,7 +192,7 @@ class NumbaBackend:
         records = (run.st, run.pr, run.cs, run.cp)
         k = run.step_count
         if run.entry is None:  # the dispatcher compiles or loads the kernel: one short call
-            run.engine.run_until(*records, min(step_limit, k + 1))
+            _compiling(run, run.engine.run_until, *records, min(step_limit, k + 1))
             run.entry = _compiled_overload(run.engine.run_until, records) or run.engine.run_until
             run.check()
         entry = run.entry
@@ -183,8 +203,11 @@ class NumbaBackend:
         """``call(limit)`` for limits of ``run.chunk`` steps up to ``step_limit``, until the run stops."""
         k = run.step_count
         while k < step_limit:
-            full = k + run.chunk <= step_limit  # a whole chunk: its time says how long chunks take
-            limit = k + run.chunk if full else step_limit
+            if k + run.chunk >= step_limit:  # the last (or only) call: nothing to time (the step API's advance(1))
+                call(step_limit)
+                run.check()
+                return run.step_count
+            limit = k + run.chunk  # a whole chunk: its time says how long chunks take
             t0 = time.perf_counter()
             call(limit)
             spent = time.perf_counter() - t0
@@ -192,7 +215,7 @@ class NumbaBackend:
             k = run.step_count
             if k < limit:  # the stopping rule held
                 break
-            if full and spent < 0.5 * CALL_SECONDS:
+            if spent < 0.5 * CALL_SECONDS:
                 run.chunk = min(run.chunk * 2, 1 << 40)
             elif spent > 2.0 * CALL_SECONDS:
                 run.chunk = max(1, run.chunk // 2)
@@ -219,17 +242,17 @@ class NumbaBackend:
 
     def sense(self, run: NumbaRun) -> None:
         """The first half of the next step (vision, broadcasts, hearing); :meth:`act` finishes it."""
-        run.engine.sense(run.st, run.pr, run.cs, run.cp)
+        _compiling(run, run.engine.sense, run.st, run.pr, run.cs, run.cp)
         run.check()
 
     def act(self, run: NumbaRun) -> None:
         """The second half of the step :meth:`sense` began (decisions and motion)."""
-        run.engine.act(run.st, run.pr, run.cs, run.cp)
+        _compiling(run, run.engine.act, run.st, run.pr, run.cs, run.cp)
         run.check()
 
     def act_sense(self, run: NumbaRun) -> bool:
         """:meth:`act`, then :meth:`sense` of the next step unless the run stops (one call); returns whether it sensed."""
-        sensed = bool(run.engine.act_sense(run.st, run.pr, run.cs, run.cp))
+        sensed = bool(_compiling(run, run.engine.act_sense, run.st, run.pr, run.cs, run.cp))
         run.check()
         return sensed
 

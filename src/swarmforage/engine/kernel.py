@@ -22,8 +22,8 @@ Plug-in output is checked where it is cheap (a few comparisons per hook call): a
 controller hook, the decision (a target index below ``T`` or a named decision), the robot's
 mode code, its heading and committed turn (finite) and, for ``GOAL_POINT``, the point
 (finite); each broadcast signal (0..2) before it is tallied; each robot's mode before its
-time is booked, and its heading (finite). The first failure is written to ``st.fault`` (code, robot, step, hook,
-value), the robot loop returns at once and the run loop stops after that step; the Python
+time is booked, and its heading (finite). The first failure is written to ``st.fault``
+(code, robot, step, hook, value), the robot loop returns at once and the run loop stops after that step; the Python
 caller turns it into a one-line :class:`~swarmforage.core.errors.PluginError`
 (:meth:`swarmforage.simulation.NumbaRun.check`). Nothing of another robot is written with a
 bad value: no index out of bounds, no NaN position.
@@ -281,7 +281,8 @@ def _build(controller, noise, detector, label: str) -> Engine:
         refresh_neighbours(xy, nbr, nbr_cnt, wk.nbr_at, pw.nbr_reach2, pw.nbr_move2)
         for i in range(n):
             m = mode[i]
-            if m < 0 or m > PARKED or not heading[i] - heading[i] == 0.0:  # written by a hook after this robot's last check (broadcast)
+            # a mode or heading a hook wrote after this robot's last check (broadcast): refused before use
+            if m < 0 or m > PARKED or not heading[i] - heading[i] == 0.0:
                 report_fault(i, k, HOOK_ANY, HOLD, T, mode, heading, turn_left, goal_xy, fault_info, fault_value)
                 return
             tis[i, m] += 1
