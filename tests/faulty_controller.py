@@ -25,7 +25,8 @@ from swarmforage.modes import DRIVE, HOLD, SEARCH, SILENT
 
 #: fault name -> code read by the compiled functions
 FAULTS = {"none": 0, "nan_heading": 1, "inf_heading": 2, "huge_heading": 3, "decision_1e8": 4, "decision_-4": 5,
-          "mode_6": 6, "mode_-1": 7, "signal_7": 8, "nan_turn": 9, "nan_point": 10, "mode_6_in_broadcast": 11}
+          "mode_6": 6, "mode_-1": 7, "signal_7": 8, "nan_turn": 9, "nan_point": 10, "mode_6_in_broadcast": 11,
+          "teleport": 12, "drop_load": 13}
 RAISE_IN = ("", "params", "state", "prepare")
 
 
@@ -101,6 +102,10 @@ def decide(i, key, st, pr, cs, cp):
         return HOLD
     elif f == 10:
         return go_to(i, math.nan, 0.0, st)
+    elif f == 12:  # writes a field only the engine may write: caught by the costly checks (check_plugins)
+        st.swarm.xy[0, i] = 1000.0
+    elif f == 13:
+        st.swarm.carried[i] = 99
     return DRIVE
 
 

@@ -162,6 +162,23 @@ def test_a_controller_that_does_not_compile_is_one_line():
     assert "nope" in msg and "faulty_controller.py" in msg, msg
 
 
+@pytest.mark.parametrize("fault, text", [("teleport", r"robot 2 is at \(1000\.0, .*must be finite and inside the arena"),
+                                         ("drop_load", r"robot 2 carries 99 .*must be in 0\.\.5")])
+def test_check_plugins_catches_writes_to_engine_fields(fault, text):
+    sim = Simulation(faulty(fault), 1, check_plugins=True)
+    with pytest.raises(PluginError, match=text):
+        sim.advance(100)
+    unchecked = Simulation(faulty(fault), 1)
+    unchecked.advance(100)  # the cheap checks do not look at positions and loads
+    with pytest.raises(PluginError):
+        unchecked.check_state()
+
+
+def test_check_plugins_changes_no_result():
+    cfg = SimConfig().replace(swarm={"n_robots": 12}, run={"max_time": 200.0})
+    assert simulate(cfg, 3, check_plugins=True).to_json() == simulate(cfg, 3).to_json()
+
+
 # -------------------------------------------------------------------------------------- the command
 def _env():
     env = dict(os.environ)
@@ -202,9 +219,8 @@ _LONG_RUN = textwrap.dedent("""
 
     signal.signal(signal.SIGTERM, on_term)
     from swarmforage.controllers import register_controller
-    from tests.faulty_controller import BROKEN, FAULTY
+    from tests.faulty_controller import FAULTY
     register_controller(FAULTY)
-register_controller(BROKEN)
     base = {"controller": {"kind": "faulty"}, "swarm": {"n_robots": 36}}
     simulate(SimConfig.from_dict({**base, "run": {"max_time": 5.0}}), 1)  # compile (or load) first
     print("ready", flush=True)

@@ -301,9 +301,13 @@ class Simulation:
     """
 
     def __init__(self, config: SimConfig, seed: int, *, routes: np.ndarray | None = None, backend=None,
-                 prepare_progress=None, collect=None, controller=None):
+                 prepare_progress=None, collect=None, controller=None, check_plugins: bool = False):
         if not isinstance(config, SimConfig):
             raise ConfigError("config", type(config).__name__, "must be a SimConfig")
+        if not isinstance(check_plugins, bool):
+            raise ConfigError("check_plugins", check_plugins, "must be True or False")
+        #: the costly plug-in checks (:meth:`check_state`) after every advance, besides the kernel's cheap ones
+        self.check_plugins = check_plugins
         from .controllers import Controller, get_controller
 
         if controller is not None and not isinstance(controller, Controller):
@@ -362,6 +366,8 @@ class Simulation:
         if self._sensed and k0 < limit:
             if sense and limit == k0 + 1 and self._collector is None:  # the environments' step: one kernel call
                 self._sensed = self.backend.act_sense(self._run)
+                if self.check_plugins:
+                    self.check_state()
                 return self.step_count - k0
             self.backend.act(self._run)
             self._sensed = False
@@ -370,7 +376,48 @@ class Simulation:
             self._run_to(limit)
         if sense:
             self.sense()
+        if self.check_plugins:
+            self.check_state()
         return self.step_count - k0
+
+    def check_state(self) -> None:
+        """The costly plug-in checks: the whole swarm's state is one a valid run can be in, else a :class:`PluginError`.
+
+        Checks what the kernel's cheap per-hook checks do not (fields a controller must not
+        write, engine/kernel.py): every position finite and inside the arena, every load in
+        ``[0, capacity]``, targets conserved (``delivered + Σ carried == picked``, and
+        ``picked`` equal to the targets marked picked), each seen count in ``[0, T]``. O(n + T)
+        NumPy work; run after every :meth:`advance` with ``check_plugins=True``.
+        """
+        name = self.controller.name
+        pw = self._run.pr.world
+        at = f"after step {self.step_count} (t = {self.time:g} s)"
+        pos = self.positions
+        lim = pw.half - pw.radius + 1e-9
+        bad = np.flatnonzero(~(np.isfinite(pos).all(axis=1) & (np.abs(pos) <= lim).all(axis=1)))
+        if bad.size:
+            i = int(bad[0])
+            raise PluginError(f"controller {name!r}: robot {i} is at ({float(pos[i, 0])!r}, {float(pos[i, 1])!r}) m {at}: must be "
+                              f"finite and inside the arena (|x|, |y| <= {lim:g} m); only the engine moves robots",
+                              name, i, self.step_count)
+        carried = self.carried
+        bad = np.flatnonzero((carried < 0) | (carried > pw.capacity))
+        if bad.size:
+            i = int(bad[0])
+            raise PluginError(f"controller {name!r}: robot {i} carries {int(carried[i])} {at}: must be in "
+                              f"0..{pw.capacity} (deliver is the only way to drop a load)", name, i, self.step_count)
+        picked, delivered = self.picked_count, self.delivered_count
+        marked = int(self.picked.sum())
+        if marked != picked or delivered + int(carried.sum()) != picked:
+            raise PluginError(f"controller {name!r}: {picked} picked, {marked} marked picked, {delivered} delivered "
+                              f"and {int(carried.sum())} carried {at}: must be picked = marked = delivered + carried",
+                              name, None, self.step_count)
+        found = self.found
+        bad = np.flatnonzero((found < 0) | (found > pw.T))
+        if bad.size:
+            i = int(bad[0])
+            raise PluginError(f"controller {name!r}: robot {i} sees {int(found[i])} targets {at}: must be in 0..{pw.T}",
+                              name, i, self.step_count)
 
     def _run_to(self, limit: int) -> None:
         """Whole steps up to ``limit``; with collection, stopping at every multiple of its interval
@@ -572,7 +619,7 @@ class Simulation:
 
 def simulate(config: SimConfig, seed: int, *, record_every: float | None = None,
              progress: Callable[[Progress], None] | None = None, progress_every: float = 50.0,
-             routes: np.ndarray | None = None, backend=None, collect=None) -> RunResult:
+             routes: np.ndarray | None = None, backend=None, collect=None, check_plugins: bool = False) -> RunResult:
     """Run one simulation to its stopping rule (SPEC §6): a loop over :class:`Simulation`.
 
     Parameters
@@ -588,6 +635,8 @@ def simulate(config: SimConfig, seed: int, *, record_every: float | None = None,
     backend : the backend (default :class:`NumbaBackend`).
     collect : per-step data: every this many steps (int), or a :class:`swarmforage.collect.Collect`;
         the long DataFrame is ``result.collected`` (not part of the result's JSON, which is unchanged).
+    check_plugins : also run the costly plug-in checks (:meth:`Simulation.check_state`) after every
+        simulated second (the cheap ones run always); the result is the same.
     """
     if not isinstance(config, SimConfig):
         raise ConfigError("config", type(config).__name__, "must be a SimConfig")
@@ -595,9 +644,11 @@ def simulate(config: SimConfig, seed: int, *, record_every: float | None = None,
     if record_every is not None:
         if not (isinstance(record_every, (int, float)) and record_every > 0 and math.isfinite(record_every)):
             raise ConfigError("record_every", record_every, "must be a positive number of seconds")
-    sim = Simulation(config, seed, routes=routes, backend=backend, collect=collect)
+    sim = Simulation(config, seed, routes=routes, backend=backend, collect=collect, check_plugins=check_plugins)
     dt = config.run.dt
     chunk = sim.max_steps
+    if check_plugins:
+        chunk = max(1, int(round(1.0 / dt)))
     if record_every is not None:
         chunk = max(1, int(round(record_every / dt)))
     if progress is not None:
