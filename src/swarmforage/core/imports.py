@@ -2,6 +2,16 @@
 
 A file is imported under a module name fixed by its resolved path (the same in every process,
 which numba's cache needs for compiled closures), at most once per process.
+
+Such a module cannot be imported by name in another process, so its functions and classes
+pickle by value (:func:`_pickle_by_value`). cloudpickle gives a class pickled by value a
+tracker id, and a process that unpickles the same id twice gets one class; the id is random
+per process (``uuid4``) unless set. numba's disk cache pickles each entry's signature, which
+names the plug-in's record classes (a controller's ``NamedTuple`` params and state): with
+random ids, every later process read them back as new classes, matched no entry, compiled
+again and appended one more (issue 22: 17–20 s per process, one cache file more each time).
+:func:`_stable_class_ids` gives each class of the file an id from its module name (its
+path), qualified name and the file's content, the same in every process and worker.
 """
 
 from __future__ import annotations
@@ -66,6 +76,7 @@ def load_module(where: str, field: str, prefix: str, given: str | None = None) -
         raise ConfigError(field, given, f"importing it failed at {_where_in(exc, path)}: "
                                         f"{type(exc).__name__}: {exc}") from exc
     _pickle_by_value(module)
+    _stable_class_ids(module, path)
     return module, path, True
 
 
@@ -88,3 +99,38 @@ def _pickle_by_value(module: ModuleType) -> None:
 
     cloudpickle.register_pickle_by_value(module)
     numba_cloudpickle.register_pickle_by_value(module)
+
+
+def _classes_of(module: ModuleType) -> list[type]:
+    """The classes defined in ``module`` (at its top level and nested in those), each once."""
+    found: list[type] = []
+    stack = [v for v in vars(module).values() if isinstance(v, type)]
+    while stack:
+        cls = stack.pop()
+        if cls.__module__ != module.__name__ or any(cls is c for c in found):
+            continue
+        found.append(cls)
+        stack += [v for v in vars(cls).values() if isinstance(v, type)]
+    return found
+
+
+def _stable_class_ids(module: ModuleType, path: Path) -> None:
+    """Set the cloudpickle tracker id of each class of ``module`` (loaded from ``path``) to
+    ``swarmforage:<module name>.<qualified name>:<16 hex digits of the file's SHA-256>``, in
+    cloudpickle and in numba's copy of it (which pickles the disk cache's index).
+
+    A process that unpickles that id (a cache index, a sweep's plug-ins in a worker) then gets
+    this very class, so a cached signature naming it matches; an edited file has other ids.
+    cloudpickle has no public call for this: its two tracker dictionaries are set directly,
+    under its lock, as its own ``_get_or_create_tracker_id`` does.
+    """
+    import cloudpickle.cloudpickle as cloudpickle_impl
+    from numba.cloudpickle import cloudpickle as numba_cloudpickle_impl
+
+    content = hashlib.sha256(path.read_bytes()).hexdigest()[:16]
+    for cls in _classes_of(module):
+        tracker_id = f"swarmforage:{module.__name__}.{cls.__qualname__}:{content}"
+        for impl in (cloudpickle_impl, numba_cloudpickle_impl):
+            with impl._DYNAMIC_CLASS_TRACKER_LOCK:
+                impl._DYNAMIC_CLASS_TRACKER_BY_CLASS[cls] = tracker_id
+                impl._DYNAMIC_CLASS_TRACKER_BY_ID[tracker_id] = cls
