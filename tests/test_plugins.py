@@ -344,3 +344,26 @@ def test_a_controller_registered_by_a_plugin_file_is_remembered_by_its_path(tmp_
                       + "\nfrom swarmforage.controllers import register_controller\nregister_controller(LEVY)\n")
     load_module(str(plugin), "--plugin", "swarmforage_plugins")
     assert os.environ[ENV].split(";")[-1] == f"{plugin.resolve()}:LEVY"
+
+
+@kernel_jit(inline="always")
+def _never_seen(was_seen, k_robot, target, det):
+    return False
+
+
+def test_a_detector_registered_again_with_other_code_runs_its_new_code():
+    """A detector edited and registered again under the same name (a notebook cell run again)
+    must run its new code: with the old, every target in view is seen and robots pick; with the
+    new, none is ever seen, so none is picked. (The compiled vision update was cached by the
+    detector's name only, so the second run used the first one's code.)"""
+    from swarmforage.models.vision import DetectorModel, register_detector
+
+    register_detector(DetectorModel("reregistered-test", params=lambda v: (), detect=_always_seen,
+                                    draws=lambda det: False))
+    config = SimConfig.from_dict({"swarm": {"n_robots": 12}, "run": {"max_time": 300.0},
+                                  "vision": {"detector": "reregistered-test"}})
+    old = simulate(config, 4)
+    register_detector(DetectorModel("reregistered-test", params=lambda v: (), detect=_never_seen,
+                                    draws=lambda det: False))
+    new = simulate(config, 4)
+    assert old.picked > 0 and new.picked == 0

@@ -12,7 +12,11 @@ custom metric does.
 
 Registering again in the worker rebuilds the same compiled functions from their Python
 source, with the same identities (``core/jit.py``), so a run gives the same result in a
-worker as in the caller (``tests/test_plugins.py``). On the command line the coordinator
+worker as in the caller (``tests/test_plugins.py``). A plug-in loaded from a file by path
+travels with the file's name and content digest too (:attr:`Plugins.files`): a worker that
+finds the file unchanged loads it and registers the file's own objects, which numba's disk
+cache serves (a copy by value compiles again in every worker: ``core/imports.py``); an edited
+or missing file leaves the copy by value, so the worker still runs the caller's code. On the command line the coordinator
 imports the plug-in files first — a TOML experiment's ``[experiment] plugins``, ``run
 --plugin`` — and its sweep carries what its grid names the same way; a controller can also be
 named by its file (``--controller``, ``$SWARMFORAGE_CONTROLLERS``; docs/extending.md).
@@ -20,7 +24,7 @@ named by its file (``--controller``, ``$SWARMFORAGE_CONTROLLERS``; docs/extendin
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields
 from typing import Any, Iterable, Mapping
 
 __all__ = ["Plugins", "in_use", "named_by", "register"]
@@ -33,6 +37,8 @@ class Plugins:
     controllers: tuple = ()
     noise_forms: tuple = ()
     detectors: tuple = ()
+    #: ``(module name, path, content SHA-256)`` of each file (loaded by path) they come from
+    files: tuple = field(default=(), compare=False)
 
     def __bool__(self) -> bool:
         return bool(self.controllers or self.noise_forms or self.detectors)
@@ -69,10 +75,56 @@ def in_use(configs: Iterable[Mapping[str, Any]]) -> Plugins:
         kinds.add(_field(config, "controller", "kind", "repatt"))
         forms.add(_field(config, "comm", "noise_form", "paper"))
         detectors.add(_field(config, "vision", "detector", "markov"))
-    return Plugins(
+    found = Plugins(
         controllers=tuple(CONTROLLERS[k] for k in sorted(kinds - set(BUILT_IN_CONTROLLERS)) if k in CONTROLLERS),
         noise_forms=tuple(NOISE_FORMS[f] for f in sorted(forms - set(BUILT_IN_FORMS)) if f in NOISE_FORMS),
         detectors=tuple(DETECTORS[d] for d in sorted(detectors - set(BUILT_IN_DETECTORS)) if d in DETECTORS))
+    return _with_files(found)
+
+
+def _module_of(record) -> str | None:
+    """The module of the first compiled function of the frozen record ``record`` (a controller's
+    ``decide``, a noise form's ``variance`` or ``reading``, a detector's ``detect``)."""
+    for f in fields(record):
+        py_func = getattr(getattr(record, f.name), "py_func", None)
+        if py_func is not None:
+            return py_func.__module__
+    return None
+
+
+def _objects(plugins: Plugins) -> list:
+    return [*plugins.controllers, *plugins.noise_forms, *plugins.detectors]
+
+
+def _with_files(plugins: Plugins) -> Plugins:
+    """``plugins`` with :attr:`Plugins.files` set from the modules its records were loaded from."""
+    from dataclasses import replace
+
+    from .core.imports import loaded_file_identity
+
+    files = {loaded_file_identity(m) for m in map(_module_of, _objects(plugins)) if m is not None}
+    return replace(plugins, files=tuple(sorted(f for f in files if f is not None)))
+
+
+def _file_twins(plugins: Plugins) -> dict[int, Any]:
+    """``{id(record): the same record from its own file}`` for each of ``plugins`` whose file
+    (:attr:`Plugins.files`) is here unchanged and defines, at its top level, a record of the
+    same type, name and code identity; the others are left out (their copy by value is used)."""
+    from .core.imports import load_file_if_unchanged
+
+    twins: dict[int, Any] = {}
+    for module_name, path, content in plugins.files:
+        module = load_file_if_unchanged(module_name, path, content)
+        if module is None:
+            continue
+        for record in _objects(plugins):
+            if _module_of(record) != module_name:
+                continue
+            for value in list(vars(module).values()):
+                if type(value) is type(record) and value.name == record.name and value.identity == record.identity:
+                    twins[id(record)] = value
+                    break
+    return twins
 
 
 def named_by(base, axes: Mapping[str, Iterable[Any]]) -> Plugins:
@@ -94,7 +146,8 @@ def named_by(base, axes: Mapping[str, Iterable[Any]]) -> Plugins:
 
 
 def register(plugins: Plugins) -> None:
-    """Register each of ``plugins`` in this process (a worker), replacing one of the same name.
+    """Register each of ``plugins`` in this process (a worker), replacing one of the same name;
+    one from a file that is here unchanged is registered from that file (module docstring).
 
     The caller's version wins: a long-lived worker (a Dask cluster kept between sweeps) may
     hold an older version of a plug-in edited since, and the engine is keyed by the code's
@@ -104,9 +157,10 @@ def register(plugins: Plugins) -> None:
     from .models.noise import register_noise_form
     from .models.vision import register_detector
 
+    twins = _file_twins(plugins)
     for controller in plugins.controllers:
-        register_controller(controller)
+        register_controller(twins.get(id(controller), controller))
     for form in plugins.noise_forms:
-        register_noise_form(form)
+        register_noise_form(twins.get(id(form), form))
     for model in plugins.detectors:
-        register_detector(model)
+        register_detector(twins.get(id(model), model))

@@ -25,15 +25,52 @@ from types import ModuleType
 
 from .errors import ConfigError
 
-__all__ = ["load_spec", "load_module", "loaded_file"]
+__all__ = ["load_spec", "load_module", "loaded_file", "loaded_file_identity", "load_file_if_unchanged"]
 
 _FILES: dict[str, Path] = {}  # module name -> the file it was loaded from by path, in this process
+_DIGESTS: dict[str, str] = {}  # module name -> the SHA-256 of that file's content when it was loaded
 
 
 def loaded_file(module_name: str) -> Path | None:
     """The file the module ``module_name`` was loaded from by :func:`load_module`, or ``None``
     (an importable module: another process imports it by its name)."""
     return _FILES.get(module_name)
+
+
+def loaded_file_identity(module_name: str) -> tuple[str, str, str] | None:
+    """``(module name, file path, SHA-256 of the content it was loaded with)`` of a module loaded
+    by path by :func:`load_module`, or ``None``: what another process needs to load the very same
+    code (:func:`load_file_if_unchanged`)."""
+    path = _FILES.get(module_name)
+    return None if path is None or module_name not in _DIGESTS else (module_name, str(path), _DIGESTS[module_name])
+
+
+def load_file_if_unchanged(module_name: str, path: str, content_digest: str) -> ModuleType | None:
+    """The module ``module_name`` loaded from ``path`` as :func:`load_module` loads it, if the
+    file still holds the content of SHA-256 ``content_digest``; else (edited, gone, failing, or
+    a name that is not this file's) ``None``.
+
+    A sweep's worker uses it to run a plug-in from its own file rather than from the copy by
+    value it was sent: the code is the same, and numba's disk cache matches only the former
+    (the pickled copy of a function differs from the original in pickle's memo, and numba keys
+    a compiled closure by those bytes).
+    """
+    file = Path(path)
+    module = sys.modules.get(module_name)
+    if module is not None:
+        return module if _DIGESTS.get(module_name) == content_digest else None
+    try:
+        if hashlib.sha256(file.read_bytes()).hexdigest() != content_digest:
+            return None
+    except OSError:
+        return None
+    suffix = f"_{file.stem}_{hashlib.sha256(str(file).encode()).hexdigest()[:12]}"
+    if not module_name.endswith(suffix):
+        return None
+    try:
+        return load_module(str(file), "plug-in", module_name[:-len(suffix)])[0]
+    except ConfigError:
+        return None
 
 
 def load_spec(spec: str, field: str, prefix: str) -> tuple[ModuleType, str, Path | None, bool]:
@@ -67,16 +104,18 @@ def load_module(where: str, field: str, prefix: str, given: str | None = None) -
     if file_spec is None or file_spec.loader is None:
         raise ConfigError(field, given, f"{path} cannot be imported as a Python module")
     module = importlib.util.module_from_spec(file_spec)
+    content = path.read_bytes()
     sys.modules[module_name] = module
     _FILES[module_name] = path  # known before its code runs: it may register a controller at import
+    _DIGESTS[module_name] = hashlib.sha256(content).hexdigest()
     try:
         file_spec.loader.exec_module(module)
     except Exception as exc:
-        del sys.modules[module_name], _FILES[module_name]
+        del sys.modules[module_name], _FILES[module_name], _DIGESTS[module_name]
         raise ConfigError(field, given, f"importing it failed at {_where_in(exc, path)}: "
                                         f"{type(exc).__name__}: {exc}") from exc
     _pickle_by_value(module)
-    _stable_class_ids(module, path)
+    _stable_class_ids(module, _DIGESTS[module_name])
     return module, path, True
 
 
@@ -114,9 +153,10 @@ def _classes_of(module: ModuleType) -> list[type]:
     return found
 
 
-def _stable_class_ids(module: ModuleType, path: Path) -> None:
-    """Set the cloudpickle tracker id of each class of ``module`` (loaded from ``path``) to
-    ``swarmforage:<module name>.<qualified name>:<16 hex digits of the file's SHA-256>``, in
+def _stable_class_ids(module: ModuleType, content_digest: str) -> None:
+    """Set the cloudpickle tracker id of each class of ``module`` (loaded from a file whose
+    content has SHA-256 ``content_digest``) to
+    ``swarmforage:<module name>.<qualified name>:<16 hex digits of content_digest>``, in
     cloudpickle and in numba's copy of it (which pickles the disk cache's index).
 
     A process that unpickles that id (a cache index, a sweep's plug-ins in a worker) then gets
@@ -124,10 +164,12 @@ def _stable_class_ids(module: ModuleType, path: Path) -> None:
     cloudpickle has no public call for this: its two tracker dictionaries are set directly,
     under its lock, as its own ``_get_or_create_tracker_id`` does.
     """
-    import cloudpickle.cloudpickle as cloudpickle_impl
+    import cloudpickle
     from numba.cloudpickle import cloudpickle as numba_cloudpickle_impl
 
-    content = hashlib.sha256(path.read_bytes()).hexdigest()[:16]
+    cloudpickle_impl = cloudpickle.cloudpickle  # the implementation module, which holds the trackers
+
+    content = content_digest[:16]
     for cls in _classes_of(module):
         tracker_id = f"swarmforage:{module.__name__}.{cls.__qualname__}:{content}"
         for impl in (cloudpickle_impl, numba_cloudpickle_impl):

@@ -41,18 +41,21 @@ def build_grid(targets: np.ndarray, arena_side: float, cell: float):
 def make_update_vision(detector):
     """The vision update compiled around one detector model (:class:`~swarmforage.models.vision.DetectorModel`).
 
-    Built once per process and model; numba caches it on disk (one index file per model:
-    the closure's qualified name carries the model's name).
+    Built once per process, model name and code identity (``detector.identity``: ``detect``
+    and its helpers, :mod:`swarmforage.core.jit`), so a model registered again under its name
+    with other code gets its own update, as the engine does; numba caches it on disk (one
+    index file per model name: the closure's qualified name carries it).
     """
-    if detector.name not in _UPDATES:
-        _UPDATES[detector.name] = _build_update_vision(detector.detect, detector.name)
-    return _UPDATES[detector.name]
+    key = (detector.name, detector.identity)
+    if key not in _UPDATES:
+        _UPDATES[key] = _build_update_vision(detector.detect, detector.name, detector.identity)
+    return _UPDATES[key]
 
 
-_UPDATES: dict = {}
+_UPDATES: dict[tuple[str, str], object] = {}
 
 
-def _build_update_vision(detect, name: str):
+def _build_update_vision(detect, name: str, identity: str):
     def update_vision(k_step, xy, heading, mode, targets, picked, grid_nx, cell, half, cell_start, cell_items,
                       range2, skin, fov_full, fov_half, fov_bug, det, draws, seen, seen_list, seen_cnt, scratch,
                       cand, cand_cnt, cand_at):
@@ -107,9 +110,9 @@ def _build_update_vision(detect, name: str):
             seen_cnt[i] = m
 
     update_vision.__qualname__ = f"vision_{name}.update_vision"
-    # the label names the detect function's own identity (module, name, source), so an
-    # engine closing over this update is recompiled when the model's code changes
-    return kernel_jit(update_vision, label=f"update_vision[{name}:{getattr(detect, '_MemoMixin__uuid', name)}]")
+    # the label names the model's code identity, so an engine closing over this update is
+    # recompiled when the model's code (or a helper's) changes
+    return kernel_jit(update_vision, label=f"update_vision[{name}:{identity}]")
 
 
 @kernel_jit
