@@ -367,3 +367,56 @@ def test_a_detector_registered_again_with_other_code_runs_its_new_code():
                                     draws=lambda det: False))
     new = simulate(config, 4)
     assert old.picked > 0 and new.picked == 0
+
+
+_CONSTANT_FORM = '''
+import math
+import numpy as np
+from swarmforage.core.jit import kernel_jit
+from swarmforage.models.noise import NoiseForm
+
+GAIN = {gain}  # a module-level constant the compiled code reads (numba freezes it in)
+OFFSETS = np.array([0.0, {offset}])
+
+
+@kernel_jit(inline="always")
+def scaled(x):
+    return GAIN * x
+
+
+@kernel_jit(inline="always")
+def reading(k_step, xy, bcast, S, V, comm, R):
+    for i in range(S.shape[1]):
+        for k in range(S.shape[0]):
+            R[k, i] = scaled(S[k, i]) + OFFSETS[k]
+
+
+FORM = NoiseForm("constant-test", lambda c: (), reading=reading)
+'''
+
+
+def test_an_edited_module_level_constant_is_other_code_to_the_ledger(tmp_path):
+    """Issue 26: only the functions' source was hashed, so editing a constant that a plug-in's
+    compiled code reads (here in a helper, and an array) kept its identity and a resumed sweep
+    mixed runs of old and new code under one grid point. Now the values are part of both
+    identities, and Store.check_plugins refuses the edited version."""
+    from .experiments_fakes import new_run
+
+    from swarmforage.store import open_store
+
+    def form(folder: str, gain: str, offset: str = "0.0"):
+        path = tmp_path / folder / "constant_form.py"
+        path.parent.mkdir()
+        path.write_text(_CONSTANT_FORM.format(gain=gain, offset=offset))
+        return load_module(str(path), "--plugin", "swarmforage_plugins")[0].FORM
+
+    original, same, gain, offset = form("a", "2.0"), form("b", "2.0"), form("c", "3.0"), form("d", "2.0", "1.0")
+    assert original.source_identity == same.source_identity  # the same code loaded from another folder
+    assert len({original.source_identity, gain.source_identity, offset.source_identity}) == 3
+    assert len({original.identity, gain.identity, offset.identity}) == 3  # and each compiles its own engine
+    with open_store(tmp_path / "s.sqlite") as st:
+        assert st.add([new_run(0)], Plugins(noise_forms=(original,)).identities()) == 1
+        st.check_plugins("e", Plugins(noise_forms=(same,)).identities())  # unchanged code resumes
+        for edited in (gain, offset):
+            with pytest.raises(ConfigError, match="noise form constant-test.*made by another version"):
+                st.check_plugins("e", Plugins(noise_forms=(edited,)).identities())

@@ -57,7 +57,9 @@ def digest(text: str) -> str:
 def code_identity(*dispatchers) -> str:
     """The identity of compiled code: of each of ``dispatchers`` and, recursively, of every
     compiled function it names as a global or holds in a closure (its helpers), each by its
-    stable identity (module, name and source: :func:`stable_dispatcher`).
+    stable identity (module, name and source: :func:`stable_dispatcher`) and the values of the
+    module-level constants it reads (numba freezes them into the compiled code: an edited
+    ``P_TURN = 0.1`` is other code, though no function's source changed).
 
     Two equal ones compile alike, so an engine is built per code identity: a plug-in whose
     helper was edited (a notebook cell run again) gets a new engine. Remembered on each
@@ -70,9 +72,11 @@ def source_identity(*dispatchers) -> str:
     """The identity of what compiled code computes: like :func:`code_identity`, over the same
     functions and helpers, but of each one's name and source only, not the module it was
     defined in. The same file loaded from another folder (whose module name follows its path)
-    has the same one; an edit to the source of any of the functions has another. What the
+    has the same one; an edit to the source of any of the functions, or to a module-level
+    constant one of them reads (:func:`code_identity`), has another. What the
     results ledger records of a plug-in (:meth:`swarmforage.plugins.Plugins.identities`)."""
-    return digest("|".join(digest("|".join(sorted(f"{d.py_func.__qualname__}:{_source_hash(d.py_func)}"
+    return digest("|".join(digest("|".join(sorted(_with_constants(f"{d.py_func.__qualname__}:"
+                                                                   f"{_source_hash(d.py_func)}", d.py_func)
                                                      for d in _compiled_helpers(d0))))
                            for d0 in dispatchers))
 
@@ -99,6 +103,27 @@ class CompiledIdentities:
         return self._identity(source_identity)
 
 
+def _names(fn) -> list[str]:
+    """The global and attribute names ``fn``'s code reads, and those of the code objects nested in it."""
+    codes, names = [fn.__code__], []
+    while codes:
+        code = codes.pop()
+        names += code.co_names
+        codes += [c for c in code.co_consts if inspect.iscode(c)]
+    return names
+
+
+def _references(fn) -> list[tuple[str, object]]:
+    """``(name, value)`` of each global ``fn`` names (resolved in its module) and each closure cell it holds."""
+    refs = [(n, fn.__globals__[n]) for n in dict.fromkeys(_names(fn)) if n in fn.__globals__]
+    for k, cell in enumerate(fn.__closure__ or ()):
+        try:
+            refs.append((f"<cell {k}>", cell.cell_contents))
+        except ValueError:  # an empty cell
+            pass
+    return refs
+
+
 def _compiled_helpers(dispatcher) -> list:
     """``dispatcher`` and every compiled function it reaches, recursively, as a global name or a closure cell."""
     from numba.core.dispatcher import Dispatcher
@@ -112,27 +137,44 @@ def _compiled_helpers(dispatcher) -> list:
             continue
         seen.add(id(d))
         found.append(d)
-        fn = d.py_func
-        codes, names = [fn.__code__], []
-        while codes:  # the function's names, and those of the code objects nested in it
-            code = codes.pop()
-            names += code.co_names
-            codes += [c for c in code.co_consts if inspect.iscode(c)]
-        refs = [fn.__globals__.get(n) for n in names]
-        for cell in fn.__closure__ or ():
-            try:
-                refs.append(cell.cell_contents)
-            except ValueError:  # an empty cell
-                pass
-        stack += [r for r in refs if isinstance(r, Dispatcher)]
+        stack += [r for _, r in _references(d.py_func) if isinstance(r, Dispatcher)]
     return found
+
+
+def _value_text(value) -> str | None:
+    """A text that changes when ``value`` does, for the constants numba freezes into compiled code
+    (numbers, strings, ``None``, NumPy scalars and arrays, tuples of those); ``None`` for anything
+    else (a module, a function, a class: code, identified by its own identity or not at all)."""
+    import numpy as np
+
+    if value is None or isinstance(value, (bool, int, float, complex, str, bytes, np.generic)):
+        return repr(value) if not isinstance(value, np.generic) else f"{value.dtype}:{value!r}"
+    if isinstance(value, np.ndarray):
+        return f"array {value.dtype} {value.shape} {hashlib.sha256(np.ascontiguousarray(value).tobytes()).hexdigest()}"
+    if isinstance(value, tuple):
+        parts = [_value_text(v) for v in value]
+        return None if any(p is None for p in parts) else f"({', '.join(parts)},)"  # type: ignore[arg-type]
+    return None
+
+
+def _constants(fn) -> str:
+    """The values of the module-level constants (and closure values) ``fn`` reads, as one text:
+    ``""`` when it reads none (so the identity of such a function is as before)."""
+    texts = [f"{name}={text}" for name, value in _references(fn) if (text := _value_text(value)) is not None]
+    return digest(";".join(texts)) if texts else ""
+
+
+def _with_constants(text: str, fn) -> str:
+    constants = _constants(fn)
+    return f"{text}+{constants}" if constants else text
 
 
 def _deep_identity(dispatcher) -> str:
     known = getattr(dispatcher, "_swarmforage_code_identity", None)
     if known is not None:
         return known
-    identity = digest("|".join(sorted(str(getattr(d, "_uuid")) for d in _compiled_helpers(dispatcher))))
+    identity = digest("|".join(sorted(_with_constants(str(getattr(d, "_uuid")), d.py_func)
+                                      for d in _compiled_helpers(dispatcher))))
     dispatcher._swarmforage_code_identity = identity
     return identity
 
