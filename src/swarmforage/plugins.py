@@ -25,9 +25,9 @@ named by its file (``--controller``, ``$SWARMFORAGE_CONTROLLERS``; docs/extendin
 from __future__ import annotations
 
 from dataclasses import dataclass, field, fields
-from typing import Any, Iterable, Mapping
+from typing import Any, Callable, Iterable, Mapping
 
-__all__ = ["Plugins", "in_use", "named_by", "register"]
+__all__ = ["Plugins", "in_use", "named_by", "register", "register_defined"]
 
 
 @dataclass(frozen=True)
@@ -85,10 +85,12 @@ def in_use(configs: Iterable[Mapping[str, Any]]) -> Plugins:
 def _module_of(record) -> str | None:
     """The module of the first compiled function of the frozen record ``record`` (a controller's
     ``decide``, a noise form's ``variance`` or ``reading``, a detector's ``detect``)."""
+    from .core.jit import is_compiled, python_function
+
     for f in fields(record):
-        py_func = getattr(getattr(record, f.name), "py_func", None)
-        if py_func is not None:
-            return py_func.__module__
+        value = getattr(record, f.name)
+        if is_compiled(value):
+            return python_function(value).__module__
     return None
 
 
@@ -164,3 +166,30 @@ def register(plugins: Plugins) -> None:
         register_noise_form(twins.get(id(form), form))
     for model in plugins.detectors:
         register_detector(twins.get(id(model), model))
+
+
+def register_defined(module) -> list[str]:
+    """Register each ``Controller``, ``NoiseForm`` and ``DetectorModel`` defined at the top level
+    of ``module`` (a ``--plugin`` file, a TOML experiment's ``plugins``) whose name is not
+    registered yet; a file that registers its plug-ins itself is left as it is. Returns
+    :attr:`Plugins.names` of those registered here.
+
+    So ``--plugin examples/controllers/levy.py`` makes ``levy`` a ``controller.kind`` (and an
+    algorithm label) just as ``--controller examples/controllers/levy.py:LEVY`` does.
+    """
+    from .controllers import CONTROLLERS, Controller, register_controller
+    from .models.noise import NOISE_FORMS, NoiseForm, register_noise_form
+    from .models.vision import DETECTORS, DetectorModel, register_detector
+
+    kinds: tuple[tuple[type, Mapping[str, Any], Callable[[Any], Any], str], ...] = (
+             (Controller, CONTROLLERS, register_controller, "controller"),
+             (NoiseForm, NOISE_FORMS, register_noise_form, "noise form"),
+             (DetectorModel, DETECTORS, register_detector, "detector"))
+    done = []
+    for value in list(vars(module).values()):
+        for record_type, registry, register_one, what in kinds:
+            name = getattr(value, "name", None)
+            if type(value) is record_type and name not in registry and _module_of(value) == module.__name__:
+                register_one(value)
+                done.append(f"{what} {name}")
+    return done

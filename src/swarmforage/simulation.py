@@ -86,6 +86,8 @@ def _compiled_overload(dispatcher, records):
     from numba import typeof
     from numba.core import types
 
+    if not hasattr(dispatcher, "overloads"):  # NUMBA_DISABLE_JIT=1: a plain Python function
+        return None
     sig = tuple(typeof(r) for r in records) + (types.int64,)
     cres = dispatcher.overloads.get(sig)
     return None if cres is None else cres.entry_point

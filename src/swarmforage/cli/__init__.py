@@ -65,6 +65,9 @@ def build_parser() -> argparse.ArgumentParser:
                 continue  # command group not installed in this build
             raise
         module.register(sub)
+    from .common import add_plugin_options
+
+    add_plugin_options(sub)
     return parser
 
 

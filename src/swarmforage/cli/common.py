@@ -1,5 +1,6 @@
 """Options and checks shared by several commands: the world (``--world``, ``--layout``,
-``--starts``), and the rule that no command writes over one of its own inputs."""
+``--starts``), ``--plugin`` on every command that reads a configuration, and the rule that no
+command writes over one of its own inputs."""
 
 from __future__ import annotations
 
@@ -98,8 +99,64 @@ def add_plugin_option(p: argparse.ArgumentParser, what: str) -> None:
 
 
 def import_plugins(specs: list[str]) -> None:
-    """Import each ``--plugin`` file or module (for its ``register_*`` calls); a bad one is a ConfigError."""
+    """Import each ``--plugin`` file or module: its ``register_*`` calls run, and each controller,
+    noise form or detector it defines at its top level under a name not registered yet is
+    registered (:func:`swarmforage.plugins.register_defined`); a bad one is a ConfigError."""
     from ..core.imports import load_module
+    from ..plugins import register_defined
 
     for spec in specs:
-        load_module(spec, "--plugin", "swarmforage_plugins")
+        register_defined(load_module(spec, "--plugin", "swarmforage_plugins")[0])
+
+
+#: Commands that read a configuration (from flags, a recording, a ledger or a TOML experiment):
+#: each takes ``--plugin`` (:func:`add_plugin_options`).
+PLUGIN_COMMANDS = ("run", "show-config", "experiment", "table", "plot", "export", "view", "animate", "serve", "ledger")
+
+#: The configuration fields that name a plug-in.
+PLUGIN_FIELDS = ("controller.kind", "comm.noise_form", "vision.detector")
+
+
+def add_plugin_options(subparsers) -> None:
+    """Give each command of :data:`PLUGIN_COMMANDS` (and each of its own sub-commands) ``--plugin``
+    where it has none, imported before the command runs; and make a configuration that names a
+    plug-in not registered say so (:func:`naming_missing_plugins`)."""
+    for name, parser in subparsers.choices.items():
+        if name not in PLUGIN_COMMANDS:
+            continue
+        nested = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+        for p in [parser] if not nested else [q for a in nested for q in a.choices.values()]:
+            if not any("--plugin" in a.option_strings for a in p._actions):
+                add_plugin_option(p, "its configurations name")
+            handler = p.get_default("handler")
+            if handler is not None:
+                p.set_defaults(handler=naming_missing_plugins(handler))
+
+
+def naming_missing_plugins(handler):
+    """``handler(args)`` after importing ``args.plugin``; a :class:`ConfigError` on a field of
+    :data:`PLUGIN_FIELDS` whose value is not registered (a recording or ledger made with a
+    plug-in; the field may carry the file's name before it) becomes
+    ``controller.kind = 'sitefid': is not registered: load the file or module that defines it with --plugin FILE``."""
+    import functools
+
+    @functools.wraps(handler)
+    def run(args: argparse.Namespace) -> int:
+        try:
+            import_plugins(getattr(args, "plugin", None) or [])
+            return handler(args)
+        except ConfigError as exc:
+            named = next((f for f in PLUGIN_FIELDS if str(exc.field_name).endswith(f)), None)
+            if named is not None and isinstance(exc.value, str) and not _registered(named, exc.value):
+                raise ConfigError(exc.field_name, exc.value,
+                                  "is not registered: load the file or module that defines it with --plugin FILE "
+                                  f"({exc.allowed})") from None
+            raise
+    return run
+
+
+def _registered(field_name: str, name: str) -> bool:
+    from ..config import CONTROLLER_CONFIGS, DETECTOR_CONFIGS, NOISE_FORMS
+
+    known = {"controller.kind": CONTROLLER_CONFIGS, "comm.noise_form": NOISE_FORMS, "vision.detector": DETECTOR_CONFIGS}
+    return name in known[field_name]

@@ -27,7 +27,8 @@ from functools import cached_property
 
 from numba import njit
 
-__all__ = ["kernel_jit", "stable_dispatcher", "digest", "code_identity", "source_identity", "CompiledIdentities"]
+__all__ = ["kernel_jit", "stable_dispatcher", "digest", "code_identity", "source_identity", "CompiledIdentities",
+           "python_function", "is_compiled", "stable_identity"]
 
 
 def _source_hash(fn) -> str:
@@ -40,13 +41,43 @@ def _source_hash(fn) -> str:
 
 
 def stable_dispatcher(dispatcher, label: str | None = None):
-    """Give ``dispatcher`` a process-independent identity (from ``label`` or its module, name and source)."""
-    fn = dispatcher.py_func
+    """Give ``dispatcher`` a process-independent identity (from ``label`` or its module, name and source).
+
+    With ``NUMBA_DISABLE_JIT=1`` numba's decorators return the plain Python function: it keeps
+    that identity as an attribute instead (:func:`stable_identity`), so everything runs, slowly,
+    under a Python debugger.
+    """
+    fn = python_function(dispatcher)
     if label is None:
         label = f"{fn.__module__}.{fn.__qualname__}:{_source_hash(fn)}"
+    if not hasattr(dispatcher, "_set_uuid"):  # NUMBA_DISABLE_JIT: a plain function
+        if getattr(dispatcher, _LABEL, None) is None:
+            setattr(dispatcher, _LABEL, "swarmforage:" + label)
+        return dispatcher
     if getattr(dispatcher, "_MemoMixin__uuid", None) is None:
         dispatcher._set_uuid("swarmforage:" + label)
     return dispatcher
+
+
+_LABEL = "_swarmforage_label"  # the stable identity of a kernel function that numba left uncompiled
+
+
+def python_function(compiled):
+    """The Python function of a compiled function (itself under ``NUMBA_DISABLE_JIT=1``)."""
+    return getattr(compiled, "py_func", compiled)
+
+
+def is_compiled(obj) -> bool:
+    """Whether ``obj`` is a compiled function: a numba dispatcher, or a :func:`kernel_jit` function
+    that numba left as Python (``NUMBA_DISABLE_JIT=1``)."""
+    from numba.core.dispatcher import Dispatcher
+
+    return isinstance(obj, Dispatcher) or getattr(obj, _LABEL, None) is not None
+
+
+def stable_identity(compiled) -> str:
+    """The process-independent identity :func:`stable_dispatcher` gave ``compiled``."""
+    return str(getattr(compiled, "_uuid", None) or getattr(compiled, _LABEL))
 
 
 def digest(text: str) -> str:
@@ -75,8 +106,9 @@ def source_identity(*dispatchers) -> str:
     has the same one; an edit to the source of any of the functions, or to a module-level
     constant one of them reads (:func:`code_identity`), has another. What the
     results ledger records of a plug-in (:meth:`swarmforage.plugins.Plugins.identities`)."""
-    return digest("|".join(digest("|".join(sorted(_with_constants(f"{d.py_func.__qualname__}:"
-                                                                   f"{_source_hash(d.py_func)}", d.py_func)
+    return digest("|".join(digest("|".join(sorted(_with_constants(f"{python_function(d).__qualname__}:"
+                                                                   f"{_source_hash(python_function(d))}",
+                                                                   python_function(d))
                                                      for d in _compiled_helpers(d0))))
                            for d0 in dispatchers))
 
@@ -126,8 +158,6 @@ def _references(fn) -> list[tuple[str, object]]:
 
 def _compiled_helpers(dispatcher) -> list:
     """``dispatcher`` and every compiled function it reaches, recursively, as a global name or a closure cell."""
-    from numba.core.dispatcher import Dispatcher
-
     seen: set[int] = set()
     found = []
     stack = [dispatcher]
@@ -137,7 +167,7 @@ def _compiled_helpers(dispatcher) -> list:
             continue
         seen.add(id(d))
         found.append(d)
-        stack += [r for _, r in _references(d.py_func) if isinstance(r, Dispatcher)]
+        stack += [r for _, r in _references(python_function(d)) if is_compiled(r)]
     return found
 
 
@@ -173,7 +203,7 @@ def _deep_identity(dispatcher) -> str:
     known = getattr(dispatcher, "_swarmforage_code_identity", None)
     if known is not None:
         return known
-    identity = digest("|".join(sorted(_with_constants(str(getattr(d, "_uuid")), d.py_func)
+    identity = digest("|".join(sorted(_with_constants(stable_identity(d), python_function(d))
                                       for d in _compiled_helpers(dispatcher))))
     dispatcher._swarmforage_code_identity = identity
     return identity

@@ -53,6 +53,8 @@ def algorithm_overrides(label: str, gains: str = BEST_GAINS) -> dict[str, dict[s
     """The config sections an algorithm label sets (see the module table)."""
     if label in _KIND_LABELS:
         return {k: dict(v) for k, v in _KIND_LABELS[label].items()}
+    if isinstance(label, str) and label not in CONTROLLER_CONFIGS and _parse_comm_label(label) is None:
+        _load_listed_controllers()
     if label in CONTROLLER_CONFIGS and label not in CONTROLLERS:  # a registered controller
         return {"controller": {"kind": label}}
     comm = _parse_comm_label(label)
@@ -63,6 +65,17 @@ def algorithm_overrides(label: str, gains: str = BEST_GAINS) -> dict[str, dict[s
     a_m, a_d, r_m, r_d = parse_gains(gains)
     return {"controller": {"kind": "repatt", "a_m": a_m, "a_d": a_d, "r_m": r_m, "r_d": r_d},
             "comm": {"noise": comm[0], "queue": comm[1]}}
+
+
+def _load_listed_controllers() -> None:
+    """Register the controllers ``$SWARMFORAGE_CONTROLLERS`` lists (a worker, or a command after
+    ``--controller``), as reading a ``controller.kind`` does: a label may name one of them."""
+    import os
+
+    from ..controllers import ENV, load_controllers_from_env
+
+    if os.environ.get(ENV):
+        load_controllers_from_env()
 
 
 def apply_algorithm(base: SimConfig, label: str, gains: str = BEST_GAINS) -> SimConfig:

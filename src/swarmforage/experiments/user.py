@@ -12,7 +12,8 @@
     metrics = ["metrics.py:delivered_share"]  # optional: custom metrics (file relative to this TOML, or a registered name)
     metric = "delivered_share"     # optional: what the table and figure show instead of t_90
     plugins = ["laplace.py"]       # optional: files (relative to this TOML) or modules that register
-                                   # controllers, noise forms or detectors when imported
+                                   # controllers, noise forms or detectors when imported, or define
+                                   # them at their top level (then registered under their names)
 
     [base]                         # a SimConfig table (profile + sections), as `show-config` prints
     profile = "paper"
@@ -21,7 +22,8 @@
 
     [axes]                         # swept in order; the grid is their product
     world = ["One50m", "Uniform50m"]          # named worlds (sets world.name and arena_side)
-    algorithm = ["rw", "n0q1", "n100q40"]      # algorithm labels; RepAtt ones keep the base's gains
+    algorithm = ["rw", "n0q1", "n100q40"]      # algorithm labels; RepAtt ones keep the base's gains;
+                                               # a registered controller's name is one too
     "swarm.n_robots" = [4, 9]                  # any section.field of the configuration
 
 The table has one row per grid point (runs, censored, mean t_90, 95 % CI, and the
@@ -236,13 +238,15 @@ def _relative_to(source: str, where: str) -> str:
 
 
 def _import_plugins(specs: Any, source: str) -> None:
-    """Import each ``experiment.plugins`` entry (a file relative to the TOML, or a module) for its registrations."""
+    """Import each ``experiment.plugins`` entry (a file relative to the TOML, or a module) for its
+    registrations, and register what it defines at its top level (:func:`~swarmforage.plugins.register_defined`)."""
     from ..core.imports import load_module
+    from ..plugins import register_defined
 
     if not isinstance(specs, list) or not all(isinstance(m, str) for m in specs):
         raise ConfigError("experiment.plugins", specs, "must be a list of \"file.py\" or \"package.module\" texts")
     for spec in specs:
-        load_module(_relative_to(source, spec), "experiment.plugins", "swarmforage_plugins", spec)
+        register_defined(load_module(_relative_to(source, spec), "experiment.plugins", "swarmforage_plugins", spec)[0])
 
 
 def _run_function(meta: dict[str, Any], source: str, plugins):
