@@ -24,7 +24,7 @@ F = {name: j for j, name in enumerate(OBS_FIELDS)}
 SMALL = SimConfig.from_dict({"swarm": {"n_robots": 6}, "run": {"max_time": 5.0}})
 
 
-def repatt_motion(obs: np.ndarray, robot: int, step_key: np.uint64, config: SimConfig) -> int:
+def repatt_motion(obs: np.ndarray, robot: int, step_key: np.uint64, config: SimConfig, scaled: bool = False) -> int:
     """Algorithm 1's decision of one robot, from its observation and the run's tumble draw (SPEC §5).
 
     Full → home (delivering there); a target seen → acquire it; else tumble with
@@ -33,7 +33,7 @@ def repatt_motion(obs: np.ndarray, robot: int, step_key: np.uint64, config: SimC
     — the draw the engine's RepAtt makes for robot i in step k.
     """
     c = config.controller
-    if obs[F["carried"]] >= config.swarm.capacity:
+    if obs[F["carried"]] >= (1.0 if scaled else config.swarm.capacity):  # scaled: carried / capacity
         return GO_HOME
     if obs[F["found"]] > 0:
         return TARGET
@@ -48,13 +48,14 @@ def key_of(seed: int, k: int) -> np.uint64:
     return np.uint64(rng.step_key(np.uint64(seed), np.uint64(k)))
 
 
-def scripted_parallel_run(config: SimConfig, seed: int):
-    env = SwarmForagingParallelEnv(config, broadcast="scripted")
+def scripted_parallel_run(config: SimConfig, seed: int, observation: str = "raw"):
+    env = SwarmForagingParallelEnv(config, broadcast="scripted", observation=observation)
     obs, _ = env.reset(seed=seed)
     while env.agents:
         ks = key_of(seed, env.step_count)
-        obs, *_ = env.step({a: repatt_motion(obs[a], i, ks, config) for i, a in enumerate(env.agents)})
-    return env.episode.sim.result()
+        obs, *_ = env.step({a: repatt_motion(obs[a], i, ks, config, observation == "scaled")
+                            for i, a in enumerate(env.agents)})
+    return env.sim.result()
 
 
 # --------------------------------------------------------------------------- the API checkers
@@ -95,7 +96,7 @@ def test_one_learner_acting_as_repatt_among_scripted_robots_gives_the_same_run()
     config = SimConfig.from_dict({"run": {"stop_fraction": 0.1}})
     seed, learner = 4, 7
     expected = simulate(config, seed)
-    env = SwarmForagingEnv(config, learner=learner, broadcast="scripted")
+    env = SwarmForagingEnv(config, learner=learner, broadcast="scripted", observation="raw")
     obs, info = env.reset(seed=seed)
     deliveries = 0
     while True:
@@ -103,7 +104,7 @@ def test_one_learner_acting_as_repatt_among_scripted_robots_gives_the_same_run()
         deliveries += reward
         if term or trunc:
             break
-    got = env.episode.sim.result()
+    got = env.sim.result()
     assert term and not trunc
     assert got.t_90 == expected.t_90
     np.testing.assert_array_equal(got.pick_times, expected.pick_times)
@@ -136,7 +137,7 @@ def test_chosen_signals_are_broadcast_and_heard():
     env = SwarmForagingParallelEnv(SMALL)
     env.reset(seed=2)
     obs, *_ = env.step({a: encode_action(KEEP, REPULSION) for a in env.agents})
-    sim = env.episode.sim
+    sim = env.sim
     assert (sim.broadcasts == REPULSION).all()  # this step's hearing phase used the chosen signals
     assert all(o[F["hears_repulsion"]] == 1 and o[F["hears_attraction"]] == 0 for o in obs.values())
     np.testing.assert_array_equal(sim.heard[:, 0], 5)  # each robot hears the 5 others
@@ -147,14 +148,14 @@ def test_chosen_signals_are_broadcast_and_heard():
 def test_rewards_sum_to_the_deliveries_and_shaping_adds_the_picks():
     config = SimConfig.from_dict({"swarm": {"capacity": 1}, "run": {"stop_fraction": 0.05}})  # home after each pick
     for pick_reward in (0.0, 0.5):
-        env = SwarmForagingParallelEnv(config, broadcast="scripted", pick_reward=pick_reward)
+        env = SwarmForagingParallelEnv(config, broadcast="scripted", pick_reward=pick_reward, observation="raw")
         obs, _ = env.reset(seed=4)
         total = 0.0
         while env.agents:
             ks = key_of(4, env.step_count)
             obs, rewards, *_ = env.step({a: repatt_motion(obs[a], i, ks, config) for i, a in enumerate(env.agents)})
             total += sum(rewards.values())
-        result = env.episode.sim.result()
+        result = env.sim.result()
         assert result.delivered > 0
         assert total == pytest.approx(result.delivered + pick_reward * result.picked)
 
@@ -165,7 +166,7 @@ def test_go_home_delivers_at_the_nest():
     assert obs["robot_0"][F["nest_distance"]] < 1.0  # starts next to the nest
     obs, rewards, *_ = env.step({"robot_0": encode_action(GO_HOME)})
     assert rewards["robot_0"] == 0  # carries nothing: nothing delivered, it turns round to search
-    assert env.episode.sim.modes[0] == 0 and obs["robot_0"][F["deciding"]] == 0  # searching, turning
+    assert env.sim.modes[0] == 0 and obs["robot_0"][F["deciding"]] == 0  # searching, turning
 
 
 def test_actions_of_robots_that_do_not_decide_change_nothing():
@@ -226,14 +227,14 @@ def test_truncation_at_the_time_limit_and_termination_at_the_stopping_rule():
         steps += 1
     assert steps == 200 and all(trunc.values()) and not any(term.values())
     config = SimConfig.from_dict({"run": {"stop_fraction": 0.02}})  # 4 of 200 targets
-    env = SwarmForagingEnv(config, broadcast="scripted")
+    env = SwarmForagingEnv(config, broadcast="scripted", observation="raw")
     obs, info = env.reset(seed=1)
     while True:
         obs, _, term, trunc, info = env.step(repatt_motion(obs, 0, key_of(1, info["step"]), config))
         if term or trunc:
             break
     assert term and not trunc and info["picked"] == 4
-    assert env.episode.sim.time == simulate(config, 1).t_end
+    assert env.sim.time == simulate(config, 1).t_end
 
 
 def test_rgb_array_frames():
@@ -251,7 +252,7 @@ def test_bad_options_name_the_field():
     with pytest.raises(ConfigError, match="broadcast"):
         SwarmForagingParallelEnv(SMALL, broadcast="loud")
     with pytest.raises(ConfigError, match="render_mode"):
-        SwarmForagingEnv(SMALL, render_mode="human")
+        SwarmForagingEnv(SMALL, render_mode="ansi")
     with pytest.raises(ConfigError, match="learner"):
         SwarmForagingEnv(SMALL, learner=6)
     env = SwarmForagingParallelEnv(SMALL)

@@ -14,7 +14,7 @@ Motions (what a learner's ``decide`` does when it decides, i.e. has no committed
              draw ``rng.normal(robot_key(step_key(seed, k), i), TUMBLE, 1)`` (the draw RepAtt's
              tumble uses); a turn above the turn threshold is committed in place (SPEC §5 step 5);
 ``TARGET``   acquire: head for the nearest target it sees (and pick it in reach); ``KEEP`` if it
-             sees none;
+             sees none or its load is full (capacity);
 ``HOME``     home: head for the nest; inside the home radius, drop the load (delivered), turn
              180° and search again (SPEC §5 step 2).
 
@@ -67,7 +67,7 @@ def act_on(i, k_step, motion, st, pr, mu, sigma):
             return HOLD
         sw.mode[i] = HOME
         return GOAL_NEST
-    if motion == TARGET and st.senses.seen_cnt[i] > 0:
+    if motion == TARGET and st.senses.seen_cnt[i] > 0 and sw.carried[i] < pr.world.capacity:
         sw.mode[i] = ACQUIRE
         return nearest_seen(i, st, pr)
     sw.mode[i] = SEARCH

@@ -17,8 +17,9 @@ import numpy as np
 from gymnasium import spaces
 
 from ..config import ConfigError, SimConfig
-from .episode import RENDER_MODES, Episode, action_count, check_env_options, next_seed, observation_bounds
+from .episode import RENDER_MODES, Worlds, action_count, check_action, next_seed, observation_bounds
 from .render import FrameRenderer
+from .tasks import env_options
 
 __all__ = ["SwarmForagingEnv"]
 
@@ -26,49 +27,81 @@ __all__ = ["SwarmForagingEnv"]
 class SwarmForagingEnv(gym.Env):
     """Robot ``learner`` acts by its actions; every other robot runs ``config.controller`` (RepAtt / RW).
 
-    Observation, action, reward and the step are those of one agent of
+    Observation, action and reward are those of one agent of
     :class:`~swarmforage.envs.parallel.SwarmForagingParallelEnv`; ``terminated`` at the
-    stopping rule, ``truncated`` at ``run.max_time``. ``info``: ``step``, ``picked`` and
-    ``delivered`` (the swarm's), ``deciding`` (whether the learner's next action takes effect).
+    stopping rule, ``truncated`` at ``run.max_time``; a step after either is refused.
+    ``info``: ``step`` (simulation steps done), ``picked`` and ``delivered`` (the swarm's),
+    ``deciding`` (whether the learner's next motion takes effect), ``action_mask`` (int8, 1 =
+    the action can make a difference), ``skipped`` and ``elapsed`` (simulation steps beyond the
+    first, and simulated seconds, that the step covered).
 
     Parameters
     ----------
-    config : the run (default :class:`SimConfig`).
+    config : the run (default: the task's, else :class:`SimConfig`).
+    task : a preset of :data:`swarmforage.envs.tasks.TASKS` (``"picks"``), or ``None``.
     learner : index of the learning robot (default 0).
     broadcast : ``"action"`` (the learner chooses its signal) or ``"scripted"``.
-    pick_reward : shaping reward per target the learner picks (default 0).
-    render_mode : ``None`` or ``"rgb_array"``.
+    stepping : ``"sim"`` (25 ms) or ``"decision"`` (until the learner next decides).
+    observation : ``"scaled"`` (finite bounds) or ``"raw"``.
+    reward : a term of :data:`~swarmforage.envs.episode.REWARD_TERMS` or a mapping term → weight.
+    pick_reward : shaping reward per target the learner picks, added to the ``picks`` weight.
+    render_mode : ``None``, ``"rgb_array"`` or ``"human"``.
     """
 
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 40}
 
-    def __init__(self, config: SimConfig | None = None, *, learner: int = 0, broadcast: str = "action",
-                 pick_reward: float = 0.0, render_mode: str | None = None, render_size: int = 480):
-        self.config = check_env_options(config, broadcast, pick_reward, render_mode)
+    def __init__(self, config: SimConfig | None = None, *, task: str | None = None, learner: int = 0,
+                 broadcast: str | None = None, stepping: str | None = None, observation: str | None = None,
+                 reward=None, pick_reward: float = 0.0, render_mode: str | None = None, render_size: int = 480):
+        self.options = env_options(config, task, broadcast, stepping, observation, reward, pick_reward, render_mode)
+        self.config = self.options.config
         n = self.config.swarm.n_robots
         if isinstance(learner, bool) or not isinstance(learner, (int, np.integer)) or not 0 <= learner < n:
             raise ConfigError("learner", learner, f"must be a robot index 0..{n - 1}")
         self.learner = int(learner)
-        self.broadcast = broadcast
-        self.pick_reward = float(pick_reward)
+        self.broadcast = self.options.broadcast
         self.render_mode = render_mode
-        low, high = observation_bounds(self.config)
+        self.render_size = render_size
+        low, high = observation_bounds(self.config, self.options.observation)
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
-        self.action_space = spaces.Discrete(action_count(broadcast))
+        self.action_space = spaces.Discrete(action_count(self.broadcast))
         self._learners = np.zeros(n, dtype=bool)
         self._learners[self.learner] = True
-        self._robot = np.array([self.learner])
         self._renderer = FrameRenderer(render_size)
-        self.episode: Episode | None = None
+        self._worlds: Worlds | None = None
+        self._codes = np.zeros((1, n), dtype=np.int64)
         self.episode_seed: int | None = None  # the seed of the current episode (simulate's seed)
-        self._delivered = 0  # targets the swarm delivered in this episode
+
+    # pickling: the options travel, the running episode (compiled records) does not — reset again after loading
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state["_worlds"] = None
+        state["_renderer"] = None
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._renderer = FrameRenderer(self.render_size)
+
+    @property
+    def episode(self) -> Worlds:
+        """The running episode (its ``sims[0]`` is the :class:`~swarmforage.simulation.Simulation`)."""
+        if self._worlds is None or not self._worlds.ready:
+            raise ConfigError("episode", "before reset", "call reset() first")
+        return self._worlds
+
+    @property
+    def sim(self):
+        """The :class:`~swarmforage.simulation.Simulation` of the running episode."""
+        return self.episode.sims[0]
 
     def _info(self) -> dict:
-        if self.episode is None:
-            raise RuntimeError("call reset() first")
-        sim = self.episode.sim
-        return {"step": sim.step_count, "picked": sim.picked_count, "delivered": self._delivered,
-                "deciding": bool(sim.deciding[self.learner])}
+        w = self.episode
+        sim = w.sims[0]
+        i = self.learner
+        return {"step": sim.step_count, "picked": sim.picked_count, "delivered": sim.delivered_count,
+                "deciding": bool(w.obs[0, i, 11] > 0), "action_mask": w.mask[0, i].copy(),
+                "skipped": max(int(w.steps[0]) - 1, 0), "elapsed": float(w.steps[0]) * w.dt}
 
     def reset(self, *, seed=None, options=None):
         if seed is not None:
@@ -76,23 +109,35 @@ class SwarmForagingEnv(gym.Env):
         super().reset(seed=seed)  # seeds self.np_random when given
         if seed is None:
             self.episode_seed = int(self.np_random.integers(2**63))
-        self.episode = Episode(self.config, self.episode_seed, self._learners, self.broadcast, self.pick_reward)
-        self._delivered = 0
-        return self.episode.observe()[self.learner], self._info()
+        if self._worlds is None:
+            o = self.options
+            self._worlds = Worlds(self.config, 1, self._learners, o.broadcast, o.stepping, o.observation, o.weights)
+        assert self.episode_seed is not None
+        self._worlds.reset({0: self.episode_seed})
+        if self.render_mode == "human":
+            self.render()
+        return self._worlds.obs[0, self.learner].copy(), self._info()
 
     def step(self, action):
-        if self.episode is None:
-            raise ConfigError("step", "before reset", "call reset() first")
-        delivered, picked = self.episode.step(self._robot, np.array([int(action)], dtype=np.int64))
-        self._delivered += int(delivered.sum())
-        reward = float(self.episode.rewards(delivered, picked)[self.learner])
-        obs = self.episode.observe()[self.learner]
-        return obs, reward, self.episode.terminated, self.episode.truncated, self._info()
+        w = self.episode
+        if w.status[0]:
+            raise ConfigError("step", f"after the episode ended ({w.ended(0)})", "call reset() to start another")
+        self._codes[0, self.learner] = check_action(action, self.action_space.n)
+        w.step(self._codes)
+        reward = float(w.rewards()[0, self.learner])
+        obs = w.obs[0, self.learner].copy()
+        if self.render_mode == "human":
+            self.render()
+        return obs, reward, bool(w.status[0] == 1), bool(w.status[0] == 2), self._info()
 
     def render(self):
-        if self.render_mode is None or self.episode is None:
+        if self.render_mode is None or self._worlds is None or not self._worlds.ready:
             return None
-        return self._renderer.rgb(self.episode.sim)
+        sim = self._worlds.sims[0]
+        if self.render_mode == "human":
+            self._renderer.show(sim, self._learners, self.metadata["render_fps"])
+            return None
+        return self._renderer.rgb(sim, self._learners)
 
     def close(self):
         self._renderer.close()
