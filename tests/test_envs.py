@@ -64,13 +64,21 @@ def test_parallel_api_test_passes():
     parallel_api_test(SwarmForagingParallelEnv(SMALL, broadcast="scripted", pick_reward=0.1), num_cycles=100)
 
 
-def test_gymnasium_check_env_passes():
+def test_gymnasium_check_env_passes_without_warnings():
+    """Scaled observations have finite bounds: the checker has nothing to warn about (made by gym.make)."""
+    import gymnasium as gym
+
     with warnings.catch_warnings():
-        # ΔI has no finite bound (the noise factor 1 − ε is unbounded), and the env is not made by gym.make
-        warnings.filterwarnings("ignore", message=".*infinity.*")
-        warnings.filterwarnings("ignore", message=".*spec.*")
-        check_env(SwarmForagingEnv(SMALL, render_mode="rgb_array"), skip_render_check=False)
-        check_env(SwarmForagingEnv(SMALL, learner=5, broadcast="scripted"))
+        warnings.simplefilter("error")
+        check_env(gym.make("swarmforage/Foraging-v0", config=SMALL, render_mode="rgb_array").unwrapped,
+                  skip_render_check=False)
+        check_env(gym.make("swarmforage/Foraging-v0", config=SMALL, learner=5, broadcast="scripted").unwrapped)
+        check_env(gym.make("swarmforage/ForagingPicks-v0").unwrapped)
+
+
+def test_raw_observations_have_infinite_bounds_only_on_delta_i():
+    space = SwarmForagingEnv(SMALL, observation="raw").observation_space
+    assert np.isinf(space.high[:2]).all() and np.isfinite(space.high[2:]).all()
 
 
 # --------------------------------------------------------------------------- RepAtt through the actions

@@ -3,11 +3,12 @@
     PYTHONPATH=src python examples/rl/train_ppo.py --minutes 13 --out examples/rl/out
     PYTHONPATH=src python examples/rl/train_ppo.py --timesteps 3000 --eval-seeds 1 --out /tmp/x  # a smoke run
 
-Needs the ``rl-train`` extra (Stable-Baselines3, which brings PyTorch). The environment is
-:class:`swarmforage.envs.SwarmForagingBatchedParallelEnv` with ``task="picks"`` (Uniform50m,
-36 robots, 120 s episodes, decision-level steps, scaled observations, reward = own picks),
-through :class:`sb3_vecenv.SharedPolicyVecEnv`: every robot of every world is one of SB3's
-environments, so the one policy acts for all of them.
+Needs the ``rl-train`` extra (Stable-Baselines3, which brings PyTorch). Training runs on
+:class:`swarmforage.envs.SwarmForagingVectorEnv` with ``task="picks"`` (Uniform50m, 36 robots,
+120 s episodes, decision-level steps, scaled observations, reward = own picks): ``--worlds``
+worlds stepped in one compiled call, one learning robot in each among scripted RepAtt robots
+(:class:`sb3_vecenv.LearnerVecEnv`), so every sample is a decision of a learner. The policy
+is a robot rule: evaluated, it runs on *every* robot of the swarm (one policy shared by all).
 
 Evaluation (the task's measure, team picks per simulated minute) on fixed seeds, one 120 s
 episode each: the trained policy (greedy actions), uniformly random actions, and the study's
@@ -65,7 +66,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--minutes", type=float, default=13.0, help="wall-time budget of the training")
     ap.add_argument("--timesteps", type=int, default=50_000_000, help="sample budget (whichever ends first)")
-    ap.add_argument("--worlds", type=int, default=2, help="worlds stepped together (x 36 robots = SB3 envs)")
+    ap.add_argument("--worlds", type=int, default=32, help="worlds stepped together (one learner in each)")
     ap.add_argument("--eval-seeds", type=int, default=5, help="evaluation seeds 1000, 1001, ...")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=Path("examples/rl/out"))
@@ -75,11 +76,11 @@ def main() -> None:
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
 
-    from sb3_vecenv import SharedPolicyVecEnv
+    from sb3_vecenv import LearnerVecEnv
 
     torch.set_num_threads(1)
     args.out.mkdir(parents=True, exist_ok=True)
-    venv = SharedPolicyVecEnv(args.worlds, seed=args.seed, task="picks")
+    venv = LearnerVecEnv(args.worlds, seed=args.seed, task="picks")
     curve: list[tuple[int, float, float]] = []
     t0 = time.perf_counter()
 
@@ -92,9 +93,9 @@ def main() -> None:
             if rate is not None:
                 curve.append((self.num_timesteps, time.perf_counter() - t0, rate))
                 print(f"{self.num_timesteps:>9} samples {time.perf_counter() - t0:7.0f} s  "
-                      f"team picks/min {rate:6.1f}", flush=True)
+                      f"learner picks/min x 36 {rate:6.1f}", flush=True)
 
-    model = PPO("MlpPolicy", venv, n_steps=64, batch_size=1152, n_epochs=4, learning_rate=3e-4, gamma=0.995,
+    model = PPO("MlpPolicy", venv, n_steps=128, batch_size=1024, n_epochs=4, learning_rate=3e-4, gamma=0.99,
                 gae_lambda=0.95, ent_coef=0.01, clip_range=0.2, policy_kwargs={"net_arch": [64, 64]},
                 seed=args.seed, verbose=0, device="cpu")
     model.learn(total_timesteps=args.timesteps, callback=Budget())
@@ -114,7 +115,7 @@ def main() -> None:
         print(f"{k:7s} team picks per minute: {v.mean():6.1f} ± {result[f'{k}_sem']:.1f} (seeds {seeds})")
     (args.out / "eval.json").write_text(json.dumps(result, indent=1))
     with open(args.out / "curve.csv", "w") as f:
-        f.write("samples,wall_s,team_picks_per_min\n")
+        f.write("samples,wall_s,learner_picks_per_min_x36\n")
         for row in curve:
             f.write(f"{row[0]},{row[1]:.1f},{row[2]:.3f}\n")
     if curve:
@@ -125,10 +126,12 @@ def main() -> None:
 
         fig, ax = plt.subplots(figsize=(6, 3.5), dpi=110)
         xs = [r[0] / 1e6 for r in curve]
-        ax.plot(xs, [r[2] for r in curve], color="#1f77b4", label="PPO, shared policy (per rollout)")
+        ax.plot(xs, [r[2] for r in curve], color="#1f77b4", lw=0.8,
+                label="training: learner's picks/min x 36 (per rollout)")
+        ax.axhline(result["ppo_mean"], color="#1f77b4", ls="--", label="PPO policy on all 36 robots (eval seeds)")
         ax.axhline(result["repatt_mean"], color="#ff7f0e", ls="--", label="RepAtt (eval seeds)")
         ax.axhline(result["random_mean"], color="#7f7f7f", ls=":", label="random actions (eval seeds)")
-        ax.set_xlabel("samples (robot decisions), millions")
+        ax.set_xlabel("samples (learner decisions), millions")
         ax.set_ylabel("team picks per minute")
         ax.set_title(f"picks task: PPO for {train_s / 60:.0f} min wall on 1 core")
         ax.legend(loc="lower right", fontsize=8)

@@ -52,6 +52,7 @@ class AgentState(NamedTuple):
     learner: np.ndarray  # (n,) bool: robot i acts by motion[i] / signal[i]
     motion: np.ndarray  # (n,) int64, KEEP / TUMBLE / TARGET / GO_HOME for the next decision
     signal: np.ndarray  # (n,) int64, SILENT / REPULSION / ATTRACTION for the next broadcasts, or SCRIPTED
+    held: np.ndarray  # (n,) int64, simulation steps the current motion has run (decision-level stepping)
 
 
 @kernel_jit(inline="always")
@@ -123,7 +124,8 @@ def _build(base: Controller) -> Controller:
 
     def state(config, cp, n: int, T: int) -> AgentState:
         return AgentState(base.state(config, cp.base, n, T), np.zeros(n, dtype=np.bool_),
-                          np.zeros(n, dtype=np.int64), np.full(n, SCRIPTED, dtype=np.int64))
+                          np.zeros(n, dtype=np.int64), np.full(n, SCRIPTED, dtype=np.int64),
+                          np.zeros(n, dtype=np.int64))
 
     return Controller(name=f"agents-{base.name}", config=base.config, params=params, state=state,
                       decide=compiled["decide"], broadcast=compiled["broadcast"], picked=compiled["picked"],

@@ -134,9 +134,10 @@ def check_actions(actions, shape: tuple[int, ...], n_actions: int, who: str = "a
     return arr.astype(np.int64, copy=False)
 
 
-def _short(value) -> str:
+def _short(value):
+    """``value`` itself, or the start of its repr when that is long (an error message stays one line)."""
     text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
+    return value if len(text) <= 60 and "\n" not in text else text.replace("\n", " ")[:57] + "..."
 
 
 def observation_bounds(config: SimConfig, observation: str = "scaled") -> tuple[np.ndarray, np.ndarray]:

@@ -29,12 +29,13 @@ import numpy as np
 from numba import njit
 
 from ..core.jit import stable_dispatcher
-from ..modes import ACQUIRE, AVOID, HOME, PARKED, PICK
+from ..modes import ACQUIRE, AVOID, HOME, PARKED, PICK, SEARCH
 from .controller import GO_HOME, KEEP, TARGET
 
 __all__ = ["OBS_SIZE", "is_deciding", "at_decision", "observe_world", "mask_world", "make_stepper"]
 
 OBS_SIZE = 12  # len(episode.OBS_FIELDS)
+KEEP_STEPS = 40  # simulation steps (1 s) a KEEP runs at most under decision-level stepping
 _STEP, _PICKED = 0, 1  # engine.state.STEP, PICKED
 
 
@@ -52,18 +53,24 @@ def is_deciding(i, sw):
 
 
 @_jit
-def at_decision(i, st, cs, options):
+def at_decision(i, st, pr, cs, options):
     """Whether learner ``i``'s next action takes effect. Without ``options``: whenever it decides
-    (:func:`is_deciding`). With ``options`` (decision-level stepping) a ``TARGET`` or ``GO_HOME``
-    is carried out to its end: not while it still acquires a target it sees, or still heads home."""
+    (:func:`is_deciding`). With ``options`` (decision-level stepping) a motion is carried out
+    to its end: a ``TARGET`` while it still acquires a target it sees (to the pick), a
+    ``GO_HOME`` while it still heads home (to the delivery), a ``KEEP`` for :data:`KEEP_STEPS`
+    steps (1 s) unless it comes to see a target it could pick or has bumped into something."""
     sw = st.swarm
     if not is_deciding(i, sw):
         return False
     if options:
         m = sw.mode[i]
-        if cs.motion[i] == TARGET and m == ACQUIRE and st.senses.seen_cnt[i] > 0:
+        motion = cs.motion[i]
+        if motion == TARGET and m == ACQUIRE and st.senses.seen_cnt[i] > 0:
             return False
-        if cs.motion[i] == GO_HOME and m == HOME:
+        if motion == GO_HOME and m == HOME:
+            return False
+        if (motion == KEEP and m == SEARCH and cs.held[i] < KEEP_STEPS
+                and not (st.senses.seen_cnt[i] > 0 and sw.carried[i] < pr.world.capacity)):
             return False
     return True
 
@@ -139,7 +146,7 @@ def observe_world(st, pr, cs, options, out, scaled, sigma_r, sigma_a, found_scal
         out[i, 8] = 1.0 if sw.mode[i] == AVOID else 0.0
         out[i, 9] = n_dist
         out[i, 10] = n_bear
-        out[i, 11] = 1.0 if at_decision(i, st, cs, options) else 0.0
+        out[i, 11] = 1.0 if at_decision(i, st, pr, cs, options) else 0.0
 
 
 @_jit
@@ -154,7 +161,7 @@ def mask_world(st, pr, cs, options, out, n_signals):
     n = pr.world.n
     cap = pr.world.capacity
     for i in range(n):
-        deciding = at_decision(i, st, cs, options)
+        deciding = at_decision(i, st, pr, cs, options)
         sees = st.senses.seen_cnt[i] > 0 and st.swarm.carried[i] < cap
         for m in range(GO_HOME + 1):
             ok = m == KEEP or (deciding and (m != TARGET or sees))
@@ -187,8 +194,9 @@ def make_stepper(engine):
             if active[b]:
                 for i in range(n):
                     if cs.learner[i]:
-                        if at_decision(i, st, cs, until_decision):  # else its motion goes on (or is ignored)
+                        if at_decision(i, st, pr, cs, until_decision):  # else its motion goes on (or is ignored)
                             cs.motion[i] = motion[b, i]
+                            cs.held[i] = 0
                         cs.signal[i] = signal[b, i]
                     picked[b, i] = 0
                     delivered[b, i] = 0
@@ -199,6 +207,7 @@ def make_stepper(engine):
                     sensed = act_sense(st, pr, cs, cp)
                     k += 1
                     for i in range(n):
+                        cs.held[i] += 1
                         change = carried[i] - before[b, i]
                         if change > 0:
                             picked[b, i] += change
@@ -208,7 +217,7 @@ def make_stepper(engine):
                         break
                     decides = False
                     for i in range(n):
-                        if cs.learner[i] and at_decision(i, st, cs, True):
+                        if cs.learner[i] and at_decision(i, st, pr, cs, True):
                             decides = True
                             break
                     if decides:
