@@ -1,15 +1,25 @@
-"""Environment steps per second with random actions, 36 robots (issue 12 item 3; target ≥ 1e5 robot-steps/s, one core).
+"""Environment throughput with random actions: single, parallel and batched envs (issue 24; target ≥ 1e6 robot-steps/s batched).
 
-    .venv/bin/python benchmarks/bench_envs.py [--steps 20000] [--robots 36]
+    PYTHONPATH=src .venv/bin/python benchmarks/bench_envs.py [--seconds 5] [--worlds 64] [--render]
 
-Times the PettingZoo ``ParallelEnv`` (every robot an agent, actions as a dict per step) and
-the Gymnasium single-robot ``Env`` (one learner among scripted RepAtt robots) through their
-Python APIs, after a warm-up that compiles the kernel. Actions are drawn uniformly from the
-action set by a seeded generator, in one vectorised draw per step (sampling each agent's
-``action_space`` costs more than the step itself and measures gymnasium, not the env).
-A robot-step is one robot advanced by one 25 ms simulation step; one env step is one
-simulation step. The run's time limit is lifted so that no reset falls into the timing
-(a reset is reported separately). Prints figures, asserts nothing.
+For each environment, after a warm-up (which compiles the kernel or loads it from numba's
+cache), steps it with uniformly random actions for about ``--seconds`` of wall time through
+its public API (one vectorised draw per step: sampling each agent's ``action_space`` costs
+more than the step and measures Gymnasium, not the env) and prints env steps per second
+and robot-steps per second. A robot-step is one robot advanced by one 25 ms simulation
+step, counted from the simulation steps the env really made (a decision-level step makes
+several). Rows:
+
+- ``Env`` — Gymnasium single-learner env (1 learner among scripted RepAtt), 25 ms steps;
+- ``ParallelEnv`` — PettingZoo parallel env, every robot an agent (dicts per step), 25 ms steps;
+- ``VectorEnv`` — ``SwarmForagingVectorEnv``, B single-learner worlds, 25 ms steps and the
+  ``picks`` task's decision-level steps;
+- ``BatchedParallelEnv`` — B worlds, every robot an agent, as arrays, 25 ms steps.
+
+The study's 36-robot default configuration with the time limit lifted (no reset falls into
+the timing) for the 25 ms rows; the ``picks`` task (Uniform50m, resets every 120 s
+included) for the decision-level row. ``--render``: ms per 480-px ``rgb_array`` frame.
+Prints figures, asserts nothing; measure on an idle machine (one process, one core).
 """
 
 from __future__ import annotations
@@ -21,58 +31,110 @@ import time
 import numpy as np
 
 from swarmforage import SimConfig
-from swarmforage.envs import SwarmForagingEnv, SwarmForagingParallelEnv
+from swarmforage.envs import (SwarmForagingBatchedParallelEnv, SwarmForagingEnv, SwarmForagingParallelEnv,
+                              SwarmForagingVectorEnv)
 
 
-def time_parallel(config: SimConfig, steps: int) -> tuple[float, float]:
+def _timed(step, seconds: float) -> tuple[int, float]:
+    n, t0 = 0, time.perf_counter()
+    while True:
+        step()
+        n += 1
+        if n % 16 == 0 and time.perf_counter() - t0 >= seconds:
+            return n, time.perf_counter() - t0
+
+
+def bench_single(config: SimConfig, seconds: float) -> tuple[float, float]:
+    env = SwarmForagingEnv(config)
+    rng = np.random.default_rng(0)
+    env.reset(seed=1)
+    actions = rng.integers(0, env.action_space.n, 1 << 20)
+    k = [0]
+
+    def step():
+        env.step(int(actions[k[0] & 0xFFFFF]))
+        k[0] += 1
+
+    for _ in range(200):
+        step()
+    s0 = env.sim.step_count
+    n, dt = _timed(step, seconds)
+    return n / dt, (env.sim.step_count - s0) * config.swarm.n_robots / dt
+
+
+def bench_parallel(config: SimConfig, seconds: float) -> tuple[float, float]:
     env = SwarmForagingParallelEnv(config)
     rng = np.random.default_rng(0)
     n_actions = env.action_space(env.possible_agents[0]).n
     env.reset(seed=1)
-    for _ in range(200):  # warm-up: compile the kernel halves (or load them from numba's cache)
+
+    def step():
         env.step(dict(zip(env.agents, rng.integers(0, n_actions, len(env.agents)).tolist())))
-    t0 = time.perf_counter()
-    env.reset(seed=2)
-    t_reset = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    done = 0
-    while done < steps and env.agents:
-        env.step(dict(zip(env.agents, rng.integers(0, n_actions, len(env.agents)).tolist())))
-        done += 1
-    return done / (time.perf_counter() - t0), t_reset
+
+    for _ in range(200):
+        step()
+    s0 = env.sim.step_count
+    n, dt = _timed(step, seconds)
+    return n / dt, (env.sim.step_count - s0) * config.swarm.n_robots / dt
 
 
-def time_single(config: SimConfig, steps: int) -> float:
-    env = SwarmForagingEnv(config)
+def bench_batched(env, seconds: float, shape, n_robots: int) -> tuple[float, float]:
     rng = np.random.default_rng(0)
+    n_actions = env.single_action_space.n
     env.reset(seed=1)
-    for a in rng.integers(0, env.action_space.n, 200):
-        env.step(int(a))
-    env.reset(seed=2)
-    actions = rng.integers(0, env.action_space.n, steps)
+    made = [0]
+
+    def step():
+        env.step(rng.integers(0, n_actions, shape))
+        made[0] += int(env.last_steps.sum())
+
+    for _ in range(50):
+        step()
+    made[0] = 0
+    n, dt = _timed(step, seconds)
+    return n / dt, made[0] * n_robots / dt
+
+
+def bench_render(config: SimConfig, frames: int = 50) -> tuple[float, float]:
+    env = SwarmForagingEnv(config, render_mode="rgb_array")
+    env.reset(seed=1)
     t0 = time.perf_counter()
-    done = 0
-    for a in actions:
-        _, _, term, trunc, _ = env.step(int(a))
-        done += 1
-        if term or trunc:
-            break
-    return done / (time.perf_counter() - t0)
+    env.render()
+    first = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    for _ in range(frames):
+        env.step(0)
+        env.render()
+    return first, (time.perf_counter() - t0) / frames
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--steps", type=int, default=20_000, help="env steps timed per environment")
+    ap.add_argument("--seconds", type=float, default=5.0, help="wall time per row")
+    ap.add_argument("--worlds", type=int, default=64, help="B of the batched envs")
     ap.add_argument("--robots", type=int, default=36)
+    ap.add_argument("--render", action="store_true", help="also time rgb_array frames")
     args = ap.parse_args()
     config = SimConfig.from_dict({"swarm": {"n_robots": args.robots}, "run": {"max_time": 1e6}})
+    B, n = args.worlds, args.robots
     cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    print(f"{args.robots} robots, {args.steps} env steps, random actions, one process ({cpus} CPUs visible)")
-    rate, t_reset = time_parallel(config, args.steps)
-    print(f"ParallelEnv (PettingZoo): {rate:8.0f} env steps/s = {rate * args.robots:9.3g} robot-steps/s"
-          f"  (reset {t_reset * 1e3:.1f} ms)")
-    rate = time_single(config, args.steps)
-    print(f"Env (Gymnasium, 1 learner): {rate:6.0f} env steps/s = {rate * args.robots:9.3g} robot-steps/s")
+    print(f"{n} robots, random actions, one process ({cpus} CPUs visible, load {os.getloadavg()[0]:.1f}), "
+          f"~{args.seconds:g} s per row")
+    rows = [
+        ("Env (Gymnasium, 1 learner), 25 ms", lambda: bench_single(config, args.seconds)),
+        ("ParallelEnv (PettingZoo), 25 ms", lambda: bench_parallel(config, args.seconds)),
+        (f"VectorEnv B={B}, 25 ms", lambda: bench_batched(SwarmForagingVectorEnv(B, config), args.seconds, (B,), n)),
+        (f"VectorEnv B={B}, task picks (decision)",
+         lambda: bench_batched(SwarmForagingVectorEnv(B, task="picks"), args.seconds, (B,), 36)),
+        (f"BatchedParallelEnv B={B}, 25 ms",
+         lambda: bench_batched(SwarmForagingBatchedParallelEnv(B, config), args.seconds, (B, n), n)),
+    ]
+    for name, run in rows:
+        steps, robot_steps = run()
+        print(f"{name:42s} {steps:10.0f} env steps/s  {robot_steps:10.3g} robot-steps/s")
+    if args.render:
+        first, later = bench_render(config)
+        print(f"rgb_array 480 px: first frame {first * 1e3:.0f} ms, then {later * 1e3:.1f} ms per frame (step included)")
 
 
 if __name__ == "__main__":

@@ -168,13 +168,23 @@ def test_rewards_sum_to_the_deliveries_and_shaping_adds_the_picks():
         assert total == pytest.approx(result.delivered + pick_reward * result.picked)
 
 
-def test_go_home_delivers_at_the_nest():
-    env = SwarmForagingParallelEnv(SimConfig.from_dict({"swarm": {"n_robots": 1}, "run": {"max_time": 60.0}}))
-    obs, _ = env.reset(seed=0)
-    assert obs["robot_0"][F["nest_distance"]] < 1.0  # starts next to the nest
-    obs, rewards, *_ = env.step({"robot_0": encode_action(GO_HOME)})
-    assert rewards["robot_0"] == 0  # carries nothing: nothing delivered, it turns round to search
-    assert env.sim.modes[0] == 0 and obs["robot_0"][F["deciding"]] == 0  # searching, turning
+def test_go_home_delivers_at_the_nest_and_is_keep_when_empty():
+    config = SimConfig.from_dict({"world": {"name": "Uniform50m"}, "swarm": {"n_robots": 1}, "run": {"max_time": 300.0}})
+    envs = [SwarmForagingParallelEnv(config, observation="raw") for _ in range(2)]
+    first = [e.reset(seed=0)[0]["robot_0"] for e in envs]
+    assert first[0][F["nest_distance"]] < 1.0 and first[0][F["carried"]] == 0  # starts next to the nest, empty
+    a = envs[0].step({"robot_0": encode_action(GO_HOME)})[0]["robot_0"]
+    b = envs[1].step({"robot_0": encode_action(KEEP)})[0]["robot_0"]
+    np.testing.assert_array_equal(a, b)  # nothing to deliver: it drives on
+    env, obs = envs[0], a
+    while obs[F["carried"]] == 0:  # drive and acquire until it carries a target
+        obs, *_ = env.step({"robot_0": encode_action(TARGET if obs[F["found"]] else KEEP)})
+        obs = obs["robot_0"]
+    delivered = 0.0
+    while env.agents and delivered == 0:
+        obs, rewards, *_ = env.step({"robot_0": encode_action(GO_HOME)})
+        delivered = rewards["robot_0"]
+    assert delivered == 1 and env.sim.carried[0] == 0 and env.sim.delivered_count == 1
 
 
 def test_actions_of_robots_that_do_not_decide_change_nothing():

@@ -16,7 +16,7 @@ Motions (what a learner's ``decide`` does when it decides, i.e. has no committed
 ``TARGET``   acquire: head for the nearest target it sees (and pick it in reach); ``KEEP`` if it
              sees none or its load is full (capacity);
 ``HOME``     home: head for the nest; inside the home radius, drop the load (delivered), turn
-             180° and search again (SPEC §5 step 2).
+             180° and search again (SPEC §5 step 2); ``KEEP`` if it carries nothing.
 
 Signals: ``SILENT``/``REPULSION``/``ATTRACTION`` (:mod:`swarmforage.modes`), or
 ``SCRIPTED`` (−1) for the wrapped controller's broadcast rule.
@@ -59,7 +59,7 @@ class AgentState(NamedTuple):
 def act_on(i, k_step, motion, st, pr, mu, sigma):
     """Robot ``i``'s decision for ``motion`` (module docstring); returns the engine's goal code."""
     sw = st.swarm
-    if motion == GO_HOME:
+    if motion == GO_HOME and sw.carried[i] > 0:
         if at_home(i, st, pr):  # as home_or_acquire: drop everything, turn 180°, search again
             deliver(i, st)
             sw.mode[i] = SEARCH

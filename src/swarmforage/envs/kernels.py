@@ -30,7 +30,7 @@ from numba import njit
 
 from ..core.jit import stable_dispatcher
 from ..modes import ACQUIRE, AVOID, HOME, PARKED, PICK, SEARCH
-from .controller import GO_HOME, KEEP, TARGET
+from .controller import GO_HOME, KEEP, TARGET, TUMBLE
 
 __all__ = ["OBS_SIZE", "is_deciding", "at_decision", "observe_world", "mask_world", "make_stepper"]
 
@@ -57,7 +57,8 @@ def at_decision(i, st, pr, cs, options):
     """Whether learner ``i``'s next action takes effect. Without ``options``: whenever it decides
     (:func:`is_deciding`). With ``options`` (decision-level stepping) a motion is carried out
     to its end: a ``TARGET`` while it still acquires a target it sees (to the pick), a
-    ``GO_HOME`` while it still heads home (to the delivery), a ``KEEP`` for :data:`KEEP_STEPS`
+    ``GO_HOME`` while it still heads home (to the delivery), a ``KEEP`` (also a ``TARGET`` or
+    ``GO_HOME`` that is a ``KEEP``: nothing seen, or nothing carried) for :data:`KEEP_STEPS`
     steps (1 s) unless it comes to see a target it could pick or has bumped into something."""
     sw = st.swarm
     if not is_deciding(i, sw):
@@ -69,7 +70,7 @@ def at_decision(i, st, pr, cs, options):
             return False
         if motion == GO_HOME and m == HOME:
             return False
-        if (motion == KEEP and m == SEARCH and cs.held[i] < KEEP_STEPS
+        if (m == SEARCH and cs.held[i] < KEEP_STEPS and motion != TUMBLE
                 and not (st.senses.seen_cnt[i] > 0 and sw.carried[i] < pr.world.capacity)):
             return False
     return True
@@ -155,7 +156,7 @@ def mask_world(st, pr, cs, options, out, n_signals):
 
     A robot whose next motion does not take effect (:func:`at_decision`) has only ``KEEP``
     (with each signal) open; a deciding robot that sees no target, or carries a full load,
-    cannot ``TARGET`` (it would be ``KEEP``). ``n_signals`` is 3 (``a = 3·motion + signal``)
+    cannot ``TARGET``, and one that carries nothing cannot ``GO_HOME`` (either would be ``KEEP``). ``n_signals`` is 3 (``a = 3·motion + signal``)
     or 1 (``a = motion``).
     """
     n = pr.world.n
@@ -163,8 +164,9 @@ def mask_world(st, pr, cs, options, out, n_signals):
     for i in range(n):
         deciding = at_decision(i, st, pr, cs, options)
         sees = st.senses.seen_cnt[i] > 0 and st.swarm.carried[i] < cap
+        loaded = st.swarm.carried[i] > 0
         for m in range(GO_HOME + 1):
-            ok = m == KEEP or (deciding and (m != TARGET or sees))
+            ok = m == KEEP or (deciding and (m != TARGET or sees) and (m != GO_HOME or loaded))
             for s in range(n_signals):
                 out[i, m * n_signals + s] = 1 if ok else 0
 
