@@ -19,7 +19,9 @@ several). Rows:
 The study's 36-robot default configuration with the time limit lifted (no reset falls into
 the timing) for the 25 ms rows; the ``picks`` task (Uniform50m, resets every 120 s
 included) for the decision-level row. ``--render``: ms per 480-px ``rgb_array`` frame.
-Prints figures, asserts nothing; measure on an idle machine (one process, one core).
+Prints figures, asserts nothing. Besides the wall-clock rates it prints them per CPU-second
+of the process (``time.process_time``), which on a loaded host estimates what one idle core
+gives; the figures to quote come from an idle machine (one process, one core).
 """
 
 from __future__ import annotations
@@ -35,13 +37,17 @@ from swarmforage.envs import (SwarmForagingBatchedParallelEnv, SwarmForagingEnv,
                               SwarmForagingVectorEnv)
 
 
+CPU_S = [0.0, 0.0]  # CPU and wall seconds of the last timed loop (its own process): one core on a loaded host
+
+
 def _timed(step, seconds: float) -> tuple[int, float]:
-    n, t0 = 0, time.perf_counter()
+    n, t0, c0 = 0, time.perf_counter(), time.process_time()
     while True:
         step()
         n += 1
-        if n % 16 == 0 and time.perf_counter() - t0 >= seconds:
-            return n, time.perf_counter() - t0
+        if n % 4 == 0 and time.perf_counter() - t0 >= seconds:
+            CPU_S[:] = [time.process_time() - c0, time.perf_counter() - t0]
+            return n, CPU_S[1]
 
 
 def bench_single(config: SimConfig, seconds: float) -> tuple[float, float]:
@@ -129,9 +135,12 @@ def main() -> None:
         (f"BatchedParallelEnv B={B}, 25 ms",
          lambda: bench_batched(SwarmForagingBatchedParallelEnv(B, config), args.seconds, (B, n), n)),
     ]
+    print(f"{'':42s} {'env steps/s':>12s} {'robot-steps/s':>14s}   per CPU-second: {'env steps':>10s} {'robot-steps':>12s}")
     for name, run in rows:
         steps, robot_steps = run()
-        print(f"{name:42s} {steps:10.0f} env steps/s  {robot_steps:10.3g} robot-steps/s")
+        cpu, wall = max(CPU_S[0], 1e-9), CPU_S[1]
+        scale = wall / cpu if cpu < wall else 1.0  # per CPU-second of the timed loop
+        print(f"{name:42s} {steps:12.0f} {robot_steps:14.3g}   {'':16s} {steps * scale:10.0f} {robot_steps * scale:12.3g}")
     if args.render:
         first, later = bench_render(config)
         print(f"rgb_array 480 px: first frame {first * 1e3:.0f} ms, then {later * 1e3:.1f} ms per frame (step included)")

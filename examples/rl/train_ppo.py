@@ -95,7 +95,8 @@ def main() -> None:
                 print(f"{self.num_timesteps:>9} samples {time.perf_counter() - t0:7.0f} s  "
                       f"learner picks/min x 36 {rate:6.1f}", flush=True)
 
-    model = PPO("MlpPolicy", venv, n_steps=128, batch_size=1024, n_epochs=4, learning_rate=3e-4, gamma=0.99,
+    model = PPO("MlpPolicy", venv, n_steps=128, batch_size=min(1024, 128 * args.worlds), n_epochs=4,
+                learning_rate=3e-4, gamma=0.99,
                 gae_lambda=0.95, ent_coef=0.01, clip_range=0.2, policy_kwargs={"net_arch": [64, 64]},
                 seed=args.seed, verbose=0, device="cpu")
     model.learn(total_timesteps=args.timesteps, callback=Budget())

@@ -181,6 +181,7 @@ class Worlds:
     stepping : ``"sim"`` (one simulation step) or ``"decision"`` (until a learner decides).
     observation : ``"scaled"`` or ``"raw"`` (module docstring).
     weights : reward weight per :data:`REWARD_TERMS` name.
+    observe_all : write every robot's observation and mask (else the learners' only).
 
     World ``b`` exists once :meth:`reset` gave it a seed; ``sims[b]`` is its
     :class:`~swarmforage.simulation.Simulation` (the views, ``result()``, rendering). The arrays
@@ -189,7 +190,7 @@ class Worlds:
     """
 
     def __init__(self, config: SimConfig, n_worlds: int, learners: np.ndarray, broadcast: str, stepping: str,
-                 observation: str, weights: dict[str, float]):
+                 observation: str, weights: dict[str, float], observe_all: bool = True):
         from numba import typed
 
         from ..controllers import get_controller
@@ -203,13 +204,14 @@ class Worlds:
         self.stepping = stepping
         self.observation = observation
         self.weights = dict(weights)
+        self.observe_all = bool(observe_all)  # False: only the learners' rows of obs and mask are written
         self.n_actions = action_count(broadcast)
         self.dt = config.run.dt
         self.controller = agent_controller(get_controller(config.controller.kind))
         self._stepper = _stepper(engine_for(config, self.controller))
         self._list = typed.List()
-        self.sims: list[Simulation | None] = [None] * self.B
-        self.seeds: list[int | None] = [None] * self.B
+        self.sims: list[Simulation] = []  # filled in order by the first reset
+        self.seeds: list[int] = []
         B, n = self.B, self.n
         self._motion = np.zeros((B, n), dtype=np.int64)
         self._signal = np.full((B, n), SCRIPTED, dtype=np.int64)
@@ -239,12 +241,14 @@ class Worlds:
             rec = (run.st, run.pr, run.cs, run.cp)
             if b < len(self._list):
                 self._list[b] = rec
+                self.sims[b] = sim
+                self.seeds[b] = int(seeds[b])
             elif b == len(self._list):
                 self._list.append(rec)
+                self.sims.append(sim)
+                self.seeds.append(int(seeds[b]))
             else:
                 raise ConfigError("reset", f"world {b} before world {len(self._list)}", "reset every world first")
-            self.sims[b] = sim
-            self.seeds[b] = int(seeds[b])
         self._call(np.zeros(self.B, dtype=np.bool_))  # observe without stepping
 
     def step(self, codes: np.ndarray, active: np.ndarray | None = None) -> None:
@@ -256,7 +260,7 @@ class Worlds:
 
     def _call(self, active: np.ndarray) -> None:
         self._stepper(self._list, active, self._motion, self._signal, self.stepping == "decision",
-                      self.observation == "scaled", SIGMA_R, SIGMA_A, FOUND_SCALE,
+                      not self.observe_all, self.observation == "scaled", SIGMA_R, SIGMA_A, FOUND_SCALE,
                       len(SIGNALS) if self.broadcast == "action" else 1, self._before, self.picked, self.delivered,
                       self.steps, self.obs, self.mask, self.status)
 
@@ -278,9 +282,9 @@ class Worlds:
 
     def ended(self, b: int) -> str:
         """How world ``b``'s episode ended, in words ("" while it runs)."""
-        sim = self.sims[b]
-        if sim is None or self.status[b] == 0:
+        if b >= len(self.sims) or self.status[b] == 0:
             return ""
+        sim = self.sims[b]
         if self.status[b] == 1:
             return (f"terminated at t = {sim.time:g} s: the stopping rule held ({sim.picked_count} of "
                     f"{sim.stop_count} targets picked)")

@@ -111,7 +111,8 @@ class SwarmForagingEnv(gym.Env):
             self.episode_seed = int(self.np_random.integers(2**63))
         if self._worlds is None:
             o = self.options
-            self._worlds = Worlds(self.config, 1, self._learners, o.broadcast, o.stepping, o.observation, o.weights)
+            self._worlds = Worlds(self.config, 1, self._learners, o.broadcast, o.stepping, o.observation, o.weights,
+                                  observe_all=False)
         assert self.episode_seed is not None
         self._worlds.reset({0: self.episode_seed})
         if self.render_mode == "human":

@@ -35,7 +35,8 @@ def _check_count(value, name: str = "num_envs") -> int:
 class _Batch:
     """What both batched envs share: the options, the worlds, seeding and the same-step reset."""
 
-    def _setup(self, num_envs, learners_of, config, task, broadcast, stepping, observation, reward, pick_reward):
+    def _setup(self, num_envs, learners_of, config, task, broadcast, stepping, observation, reward, pick_reward,
+               observe_all: bool = True):
         self.options = env_options(config, task, broadcast, stepping, observation, reward, pick_reward, None)
         self.config = self.options.config
         self.num_envs = _check_count(num_envs)
@@ -45,6 +46,7 @@ class _Batch:
         self._rng: np.random.Generator | None = None
         self._worlds: Worlds | None = None
         self._codes = np.zeros((self.num_envs, n), dtype=np.int64)
+        self._observe_all = observe_all
         self.last_steps = np.zeros(self.num_envs, dtype=np.int64)  # simulation steps of the last step, per world
         self.last_picked = np.zeros((self.num_envs, n), dtype=np.int64)  # targets each robot picked in it
 
@@ -70,7 +72,7 @@ class _Batch:
         if self._worlds is None:
             o = self.options
             self._worlds = Worlds(self.config, self.num_envs, self._learners, o.broadcast, o.stepping, o.observation,
-                                  o.weights)
+                                  o.weights, self._observe_all)
         self._worlds.reset(seeds)
         self.last_steps[:] = 0
         self.last_picked[:] = 0
@@ -121,7 +123,8 @@ class SwarmForagingVectorEnv(_Batch, VectorEnv):
             m[int(learner)] = True
             return m
 
-        self._setup(num_envs, learners_of, config, task, broadcast, stepping, observation, reward, pick_reward)
+        self._setup(num_envs, learners_of, config, task, broadcast, stepping, observation, reward, pick_reward,
+                    observe_all=False)
         self.learner = int(learner)
         self.render_mode = None
         low, high = observation_bounds(self.config, self.options.observation)
