@@ -178,7 +178,8 @@ def mask_world(st, pr, cs, options, only_learners, out, n_signals):
 
     A robot whose next motion does not take effect (:func:`at_decision`) has only ``KEEP``
     (with each signal) open; a deciding robot that sees no target, or carries a full load,
-    cannot ``TARGET``, and one that carries nothing cannot ``GO_HOME`` (either would be ``KEEP``). ``n_signals`` is 3 (``a = 3·motion + signal``)
+    cannot ``TARGET``, and one that carries nothing cannot ``GO_HOME`` (either would be
+    ``KEEP``). ``n_signals`` is 3 (``a = 3·motion + signal``)
     or 1 (``a = motion``).
     """
     n = pr.world.n
@@ -217,7 +218,8 @@ def make_stepper(engine):
     - ``motion``, ``signal`` (B, n) int64: the actions' parts (read for learners only);
     - ``before`` (B, n) int64: scratch; outputs ``picked``, ``delivered`` (B, n) int64 per
       robot over the step, ``steps`` (B,) simulation steps made, ``obs`` (B, n, 12) float32,
-      ``mask`` (B, n, A) int8 (the learners' rows only with ``only_learners``), ``status`` (B,) int64: 0 running, 1 stopping rule (terminated),
+      ``mask`` (B, n, A) int8 (the learners' rows only with ``only_learners``), ``status`` (B,)
+      int64: 0 running, 1 stopping rule (terminated),
       2 time limit (truncated).
     """
     act_sense = engine.act_sense
