@@ -1,6 +1,6 @@
 """Train one PPO policy shared by every robot on the ``picks`` task, then evaluate it against random and RepAtt.
 
-    PYTHONPATH=src python examples/rl/train_ppo.py --minutes 13 --out examples/rl/out
+    PYTHONPATH=src python examples/rl/train_ppo.py --minutes 13          # writes examples/rl/results/
     PYTHONPATH=src python examples/rl/train_ppo.py --timesteps 3000 --eval-seeds 1 --out /tmp/x  # a smoke run
 
 Needs the ``rl-train`` extra (Stable-Baselines3, which brings PyTorch). Training runs on
@@ -69,8 +69,12 @@ def main() -> None:
     ap.add_argument("--worlds", type=int, default=32, help="worlds stepped together (one learner in each)")
     ap.add_argument("--eval-seeds", type=int, default=5, help="evaluation seeds 1000, 1001, ...")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--out", type=Path, default=Path("examples/rl/out"))
+    ap.add_argument("--out", type=Path, default=Path("examples/rl/results"))
+    ap.add_argument("--replot", action="store_true", help="only redraw the figure from --out's files")
     args = ap.parse_args()
+    if args.replot:
+        replot(args.out)
+        return
 
     import torch
     from stable_baselines3 import PPO
@@ -119,26 +123,39 @@ def main() -> None:
         f.write("samples,wall_s,learner_picks_per_min_x36\n")
         for row in curve:
             f.write(f"{row[0]},{row[1]:.1f},{row[2]:.3f}\n")
-    if curve:
-        import matplotlib
+    plot(curve, result, args.out / "learning_curve.png")
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
 
-        fig, ax = plt.subplots(figsize=(6, 3.5), dpi=110)
-        xs = [r[0] / 1e6 for r in curve]
-        ax.plot(xs, [r[2] for r in curve], color="#1f77b4", lw=0.8,
-                label="training: learner's picks/min x 36 (per rollout)")
-        ax.axhline(result["ppo_mean"], color="#1f77b4", ls="--", label="PPO policy on all 36 robots (eval seeds)")
-        ax.axhline(result["repatt_mean"], color="#ff7f0e", ls="--", label="RepAtt (eval seeds)")
-        ax.axhline(result["random_mean"], color="#7f7f7f", ls=":", label="random actions (eval seeds)")
-        ax.set_xlabel("samples (learner decisions), millions")
-        ax.set_ylabel("team picks per minute")
-        ax.set_title(f"picks task: PPO for {train_s / 60:.0f} min wall on 1 core")
-        ax.legend(loc="lower right", fontsize=8)
-        fig.tight_layout()
-        fig.savefig(args.out / "learning_curve.png")
+def plot(curve, result: dict, path: Path) -> None:
+    """The learning curve (per-rollout rate against samples) with the evaluation's three levels."""
+    if not curve:
+        return
+    import matplotlib
 
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 3.5), dpi=110)
+    xs = [r[0] / 1e6 for r in curve]
+    ax.plot(xs, [r[2] for r in curve], color="#1f77b4", lw=0.8,
+            label="training: learner's picks/min x 36 (per rollout)")
+    ax.axhline(result["ppo_mean"], color="#1f77b4", ls="--", label="PPO policy on all 36 robots (eval seeds)")
+    ax.axhline(result["repatt_mean"], color="#ff7f0e", ls="--", label="RepAtt (eval seeds)")
+    ax.axhline(result["random_mean"], color="#7f7f7f", ls=":", label="random actions (eval seeds)")
+    ax.set_xlabel("samples (learner decisions), millions")
+    ax.set_ylabel("team picks per minute")
+    ax.set_title(f"picks task: PPO, {result['train_wall_s'] / 60:.0f} min wall at nice {result['nice']} "
+                 f"({result['cpus']}-core host)", fontsize=10)
+    ax.legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+
+
+def replot(out: Path) -> None:
+    """Redraw ``out/learning_curve.png`` from ``out/curve.csv`` and ``out/eval.json``."""
+    result = json.loads((out / "eval.json").read_text())
+    rows = [line.split(",") for line in (out / "curve.csv").read_text().splitlines()[1:]]
+    plot([(int(a), float(b), float(c)) for a, b, c in rows], result, out / "learning_curve.png")
 
 if __name__ == "__main__":
     main()
