@@ -14,9 +14,9 @@ Motions (what a learner's ``decide`` does when it decides, i.e. has no committed
              draw ``rng.normal(robot_key(step_key(seed, k), i), TUMBLE, 1)`` (the draw RepAtt's
              tumble uses); a turn above the turn threshold is committed in place (SPEC §5 step 5);
 ``TARGET``   acquire: head for the nearest target it sees (and pick it in reach); ``KEEP`` if it
-             sees none;
+             sees none or its load is full (capacity);
 ``HOME``     home: head for the nest; inside the home radius, drop the load (delivered), turn
-             180° and search again (SPEC §5 step 2).
+             180° and search again (SPEC §5 step 2); ``KEEP`` if it carries nothing.
 
 Signals: ``SILENT``/``REPULSION``/``ATTRACTION`` (:mod:`swarmforage.modes`), or
 ``SCRIPTED`` (−1) for the wrapped controller's broadcast rule.
@@ -52,13 +52,14 @@ class AgentState(NamedTuple):
     learner: np.ndarray  # (n,) bool: robot i acts by motion[i] / signal[i]
     motion: np.ndarray  # (n,) int64, KEEP / TUMBLE / TARGET / GO_HOME for the next decision
     signal: np.ndarray  # (n,) int64, SILENT / REPULSION / ATTRACTION for the next broadcasts, or SCRIPTED
+    held: np.ndarray  # (n,) int64, simulation steps the current motion has run (decision-level stepping)
 
 
 @kernel_jit(inline="always")
 def act_on(i, k_step, motion, st, pr, mu, sigma):
     """Robot ``i``'s decision for ``motion`` (module docstring); returns the engine's goal code."""
     sw = st.swarm
-    if motion == GO_HOME:
+    if motion == GO_HOME and sw.carried[i] > 0:
         if at_home(i, st, pr):  # as home_or_acquire: drop everything, turn 180°, search again
             deliver(i, st)
             sw.mode[i] = SEARCH
@@ -67,7 +68,7 @@ def act_on(i, k_step, motion, st, pr, mu, sigma):
             return HOLD
         sw.mode[i] = HOME
         return GOAL_NEST
-    if motion == TARGET and st.senses.seen_cnt[i] > 0:
+    if motion == TARGET and st.senses.seen_cnt[i] > 0 and sw.carried[i] < pr.world.capacity:
         sw.mode[i] = ACQUIRE
         return nearest_seen(i, st, pr)
     sw.mode[i] = SEARCH
@@ -123,7 +124,8 @@ def _build(base: Controller) -> Controller:
 
     def state(config, cp, n: int, T: int) -> AgentState:
         return AgentState(base.state(config, cp.base, n, T), np.zeros(n, dtype=np.bool_),
-                          np.zeros(n, dtype=np.int64), np.full(n, SCRIPTED, dtype=np.int64))
+                          np.zeros(n, dtype=np.int64), np.full(n, SCRIPTED, dtype=np.int64),
+                          np.zeros(n, dtype=np.int64))
 
     return Controller(name=f"agents-{base.name}", config=base.config, params=params, state=state,
                       decide=compiled["decide"], broadcast=compiled["broadcast"], picked=compiled["picked"],
