@@ -83,12 +83,11 @@ def _view(args: argparse.Namespace) -> int:
 
 
 def _serve(args: argparse.Namespace) -> int:
-    from ..viz.server import serve
+    from ..viz.server import check_record_every, serve
 
     if not 0 <= args.port <= 65535:
         raise UsageError(f"--port {args.port}: must be in [0, 65535]")
-    if not args.record_every > 0:
-        raise UsageError(f"--record-every {args.record_every}: must be > 0 simulated seconds")
+    check_record_every(args.record_every)  # inf or nan would fail every replay: refused before serving
     import_plugins(args.plugin)
     serve(args.store, host=args.host, port=args.port, record_every=args.record_every,
           announce=lambda line: print(line, flush=True))

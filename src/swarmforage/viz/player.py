@@ -126,9 +126,18 @@ def _asset(name: str) -> str:
     return resources.files(__package__).joinpath(name).read_text(encoding="utf-8")
 
 
+#: Characters written as ``\\uXXXX`` in JSON inside ``<script>`` (:func:`_script_json`).
+_SCRIPT_UNSAFE = {"<": "\\u003c", ">": "\\u003e", "&": "\\u0026", "\u2028": "\\u2028", "\u2029": "\\u2029"}
+
+
 def _script_json(obj) -> str:
-    """JSON safe inside ``<script>``: every ``<`` written ``\\u003c`` (still valid JSON), so no ``</script>`` or ``<!--``."""
-    return json.dumps(obj, separators=(",", ":")).replace("<", "\\u003c")
+    """JSON safe inside ``<script>``: ``<``, ``>``, ``&``, U+2028 and U+2029 written as ``\\uXXXX`` (the same
+    JSON value), so no string in it can close the script (``</script>``), open a comment (``<!--``) or end a
+    line of the script."""
+    text = json.dumps(obj, separators=(",", ":"))
+    for ch, code in _SCRIPT_UNSAFE.items():
+        text = text.replace(ch, code)
+    return text
 
 
 def recording_html(rec: Recording, speed: float = DEFAULT_SPEED, element_id: str | None = None) -> str:
@@ -144,7 +153,7 @@ def recording_html(rec: Recording, speed: float = DEFAULT_SPEED, element_id: str
     return (f'<div class="sfp swarmforage-player" id="{eid}">swarmforage player: needs JavaScript</div>\n'
             f"<style>{_asset('player.css')}</style>\n"
             f"<script>{_asset('player.js')}\n"
-            f"SwarmforagePlayer(document.getElementById({json.dumps(element_id)}), {data});</script>\n")
+            f"SwarmforagePlayer(document.getElementById({_script_json(element_id)}), {data});</script>\n")
 
 
 def player_document(rec: Recording, title: str | None = None, speed: float = DEFAULT_SPEED) -> str:
