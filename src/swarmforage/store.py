@@ -52,6 +52,15 @@ them (version 1's table, rebuilt exactly). A version-1 ledger (swarmforage befor
 opens read-only as it is, and :func:`convert_ledger` (``swarmforage ledger convert OLD NEW``)
 copies it into version 2, checking every row comes back identical.
 
+Every :func:`open_store`, for reading as for writing, checks the file's integrity first
+(:func:`check_integrity`: SQLite's ``PRAGMA quick_check`` and the schema's invariants, once per
+state of the file in a process) and refuses a damaged ledger with one line naming what is
+wrong and how many runs still read; contents that do not decode while reading (a result blob,
+labels or a configuration) raise a one-line :class:`~swarmforage.config.ConfigError` naming the
+run. :func:`check_ledger` (``swarmforage ledger check``) also decodes every run, and
+:func:`recover_ledger` (``swarmforage ledger recover OLD NEW``) copies every intact run of a
+damaged ledger into a new one.
+
 A file that is not such a store, or has another schema version, raises
 :class:`~swarmforage.config.ConfigError` and is left untouched: it is inspected read-only
 before anything is written. A ledger in a folder that cannot be written (so SQLite cannot
@@ -68,7 +77,9 @@ import json
 import os
 import re
 import sqlite3
-from dataclasses import dataclass
+import threading
+import zlib
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Iterator, Mapping
 
@@ -76,7 +87,8 @@ from .config import ConfigError
 from .result_packing import compress_text, decompress_text, pack, unpack
 
 __all__ = ["APPLICATION_ID", "SCHEMA_VERSION", "READABLE_VERSIONS", "RUN_COLUMNS", "EXPORT_FORMATS", "StoredRun",
-           "NewRun", "Store", "open_store", "export_runs", "export_collected", "convert_ledger", "EXTRA_TABLES"]
+           "NewRun", "Store", "open_store", "export_runs", "export_collected", "convert_ledger", "EXTRA_TABLES",
+           "check_integrity", "check_ledger", "recover_ledger", "LedgerCheck"]
 
 #: ``PRAGMA application_id`` of a swarmforage store: the ASCII bytes "SWFR".
 APPLICATION_ID = 0x53574652
@@ -231,6 +243,193 @@ def _step_of(config: Any) -> float | None:
     return float(dt) if isinstance(dt, float) and dt > 0 else None
 
 
+#: What decoding a damaged or foreign value raises (zlib, JSON, result_packing's byte layout).
+_DECODE_ERRORS = (ValueError, TypeError, KeyError, IndexError, zlib.error, UnicodeDecodeError, OverflowError,
+                  AttributeError)
+
+
+def _damaged(path: Path, what: str, exc: BaseException | str) -> ConfigError:
+    why = exc if isinstance(exc, str) else f"{type(exc).__name__}: {exc}"
+    return ConfigError("--store", str(path), f"is damaged: {what} ({why}); see swarmforage ledger check {path}")
+
+
+def _json_object(path: Path, text: Any, what: str) -> dict[str, Any]:
+    """``json.loads(text)``, which must be a JSON object (else a one-line :class:`ConfigError` naming ``what``)."""
+    try:
+        value = json.loads(text)
+    except _DECODE_ERRORS as exc:
+        raise _damaged(path, f"{what} is not JSON", exc) from None
+    if not isinstance(value, dict):
+        raise _damaged(path, f"{what} is not a JSON object", f"it is a {type(value).__name__}")
+    return value
+
+
+# --------------------------------------------------------------------------- integrity
+#: Columns each table of schema 2 must have (the optional tables only when present).
+_COLUMNS_V2 = {
+    "meta": ("key", "value"), "configs": ("config_key", "config_json"),
+    "points": ("point", "experiment", "config_key", "labels_json"), "layouts": ("layout", "layout_json"),
+    "runs": ("run_key", "point", "rep", "seed", "t_90", "t_end", "censored", "code_version", "finished_at", "layout",
+             "result"),
+}
+_OPTIONAL_COLUMNS = {"collected": ("run_key", "data"), "metrics": ("run_key", "name", "value"),
+                     "plugins": ("experiment", "plugin", "identity")}
+#: Invariants of the runs table: (what is wrong, SQL condition true for a bad row).
+_RUN_RULES_V2 = (
+    ("rep is not an integer", "typeof(rep) != 'integer'"),
+    ("seed is not an integer", "typeof(seed) != 'integer'"),
+    ("censored is not 0 or 1", "censored NOT IN (0, 1) OR typeof(censored) != 'integer'"),
+    ("t_90 is not a number or NULL", "typeof(t_90) NOT IN ('real', 'integer', 'null')"),
+    ("t_end is not a number or NULL", "typeof(t_end) NOT IN ('real', 'integer', 'null')"),
+    ("run_key is not NULL, 32 bytes or text", "NOT (run_key IS NULL OR typeof(run_key) = 'text' "
+                                               "OR (typeof(run_key) = 'blob' AND length(run_key) = 32))"),
+    ("its grid point is not in the points table", "point NOT IN (SELECT point FROM points)"),
+    ("its layout is not in the layouts table", "layout IS NOT NULL AND layout NOT IN (SELECT layout FROM layouts)"),
+    ("result is not a blob", "typeof(result) != 'blob'"),
+)
+_RUN_RULES_V1 = (
+    ("rep is not an integer", "typeof(rep) != 'integer'"),
+    ("seed is not an integer", "typeof(seed) != 'integer'"),
+    ("censored is not 0 or 1", "censored NOT IN (0, 1) OR typeof(censored) != 'integer'"),
+    ("t_90 is not a number or NULL", "typeof(t_90) NOT IN ('real', 'integer', 'null')"),
+    ("t_end is not a number or NULL", "typeof(t_end) NOT IN ('real', 'integer', 'null')"),
+    ("run_key is not text", "typeof(run_key) != 'text'"),
+    ("labels_json is not a JSON object", "NOT json_valid(labels_json) OR json_type(labels_json) != 'object'"),
+    ("config_json is not a JSON object", "NOT json_valid(config_json) OR json_type(config_json) != 'object'"),
+    ("result_json is not JSON", "NOT json_valid(result_json)"),
+)
+_checked: dict[tuple, None] = {}
+_checked_guard = threading.Lock()
+
+
+def _file_state(path: Path) -> tuple:
+    """What identifies the ledger's current contents: the file's and its WAL's device, inode, size and mtime."""
+    out: list = [str(path.resolve())]
+    for p in (path, Path(f"{path}-wal")):
+        try:
+            st = p.stat()
+            out.append((st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns))
+        except OSError:
+            out.append(None)
+    return tuple(out)
+
+
+def _problems(con: sqlite3.Connection, version: int, full: bool = False, limit: int = 5) -> list[str]:
+    """What is wrong with an open ledger (empty: nothing found): SQLite's quick (or, ``full``, integrity)
+    check, then the schema's invariants (tables and columns, the runs' column types and references,
+    labels and configurations JSON objects)."""
+    rows = [r[0] for r in con.execute(f"PRAGMA {'integrity_check' if full else 'quick_check'}({limit})")]
+    if rows != ["ok"]:  # one problem a line (SQLite prefixes the first with "*** in database main ***")
+        lines = [line.strip() for r in rows for line in str(r).splitlines()]
+        return [f"SQLite's integrity check: {line}" for line in lines if line and not line.startswith("***")]
+    out: list[str] = []
+    tables = {name: [c[1] for c in con.execute(f"PRAGMA table_info({name})")] for (name,) in
+              con.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+    wanted = {"runs": RUN_COLUMNS} if version == 1 else _COLUMNS_V2
+    for name, cols in wanted.items():
+        if name not in tables:
+            out.append(f"table {name} is missing")
+        elif missing := [c for c in cols if c not in tables[name]]:
+            out.append(f"table {name} lacks column(s) {', '.join(missing)}")
+    if version != 1:
+        for name, cols in _OPTIONAL_COLUMNS.items():
+            if name in tables and (missing := [c for c in cols if c not in tables[name]]):
+                out.append(f"table {name} lacks column(s) {', '.join(missing)}")
+    if out:
+        return out
+    for what, bad in (_RUN_RULES_V1 if version == 1 else _RUN_RULES_V2):
+        n, first = con.execute(f"SELECT COUNT(*), MIN(rowid) FROM runs WHERE {bad}").fetchone()
+        if n:
+            out.append(f"{n} run(s) where {what} (first: runs row {first})")
+    if version != 1:
+        for point, labels in con.execute("SELECT point, labels_json FROM points"):
+            if not _is_json_object(labels):
+                out.append(f"labels_json of grid point {point} is not a JSON object: {str(labels)[:40]!r}")
+                break
+        for key, config in con.execute("SELECT config_key, config_json FROM configs"):
+            if not _is_json_object(config):
+                out.append(f"config_json of configuration {str(key)[:16]} is not a JSON object: {str(config)[:40]!r}")
+                break
+        for layout, text in con.execute("SELECT layout, layout_json FROM layouts"):
+            if not _is_json_object(text):
+                out.append(f"layout_json of result layout {layout} is not a JSON object")
+                break
+    return out
+
+
+def _is_json_object(text: Any) -> bool:
+    try:
+        return isinstance(json.loads(text), dict)
+    except _DECODE_ERRORS:
+        return False
+
+
+def _readable_runs(con: sqlite3.Connection) -> tuple[int, int | None]:
+    """``(runs that still read, rows the table claims or None)``, one row at a time (a damaged page fails only its rows)."""
+    try:
+        total = con.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+    except sqlite3.DatabaseError:
+        total = None
+    return sum(1 for _ in _rows_one_by_one(con, "runs", "rowid")), total
+
+
+#: Rows :func:`_rows_one_by_one` steps over, one by one, past a damaged page before it gives up on a table.
+_SKIP_LIMIT = 100_000
+
+
+def _rows_one_by_one(con: sqlite3.Connection, table: str, columns: str) -> Iterator[tuple]:
+    """Rows of ``table`` in rowid order, stepping over those a damaged page makes unreadable.
+
+    Reads in order until SQLite fails, then resumes after the next rowid, at most
+    :data:`_SKIP_LIMIT` rowids past the last row read (or past ``max(rowid)`` when that reads).
+    """
+    last, skipped = 0, 0
+    try:
+        top = con.execute(f"SELECT max(rowid) FROM {table}").fetchone()[0] or 0
+    except sqlite3.DatabaseError:
+        top = None
+    while True:
+        try:
+            for row in con.execute(f"SELECT rowid, {columns} FROM {table} WHERE rowid > ? ORDER BY rowid", (last,)):
+                last, skipped = row[0], 0
+                yield row[1:]
+            return
+        except sqlite3.DatabaseError:
+            last += 1
+            skipped += 1
+            if skipped > _SKIP_LIMIT or (top is not None and last > top):
+                return
+
+
+def check_integrity(con: sqlite3.Connection, path: Path, version: int) -> None:
+    """Refuse a damaged ledger: :class:`ConfigError` in one line naming the first problem
+    (:func:`_problems`) and how many runs still read, or nothing. Checked once per state of the
+    file (path, inode, size and mtime of the file and its WAL) in a process, so a server opening
+    the ledger per request checks it again only after it changed."""
+    state = _file_state(path)
+    with _checked_guard:
+        if state in _checked:
+            return
+    try:
+        problems = _problems(con, version)
+    except sqlite3.DatabaseError as exc:
+        problems = [f"SQLite cannot read it ({exc})"]
+    if problems:
+        try:
+            readable, total = _readable_runs(con)
+            reads = (f"{readable} of {total if total is not None else 'an unknown number of'} rows of its runs "
+                     "table still read")
+        except sqlite3.DatabaseError:
+            reads = "no run reads"
+        more = f" (+{len(problems) - 1} more)" if len(problems) > 1 else ""
+        raise ConfigError("--store", str(path), f"is damaged: {problems[0]}{more}; {reads} (copy them into a new "
+                                                f"ledger with swarmforage ledger recover {path} NEW.sqlite)")
+    with _checked_guard:
+        if len(_checked) > 256:
+            _checked.clear()
+        _checked[state] = None
+
+
 # --------------------------------------------------------------------------- opening
 def _uri(path: Path, immutable: bool) -> str:
     return f"{path.resolve().as_uri()}?{'immutable=1' if immutable else 'mode=ro'}"
@@ -277,7 +476,8 @@ def _inspect(path: Path) -> int | None:
         finally:
             con.close()
     except sqlite3.DatabaseError as exc:
-        raise ConfigError("--store", str(path), f"is not a readable swarmforage store ({exc})") from None
+        raise ConfigError("--store", str(path), f"is not a readable swarmforage store, or is damaged: SQLite cannot "
+                                                f"read it ({exc}){_cut_short(path)}; no run in it reads") from None
     if app != APPLICATION_ID:
         raise ConfigError("--store", str(path),
                           f"is an SQLite database but not a swarmforage store (application_id {app:#x}, "
@@ -287,6 +487,21 @@ def _inspect(path: Path) -> int | None:
                           f"has store schema version {version}; this swarmforage reads versions "
                           f"{', '.join(map(str, READABLE_VERSIONS))}")
     return version
+
+
+def _cut_short(path: Path) -> str:
+    """", cut short: …" when the file's size is not a whole number of its pages (a truncated copy), else ""."""
+    try:
+        with path.open("rb") as fh:
+            head = fh.read(100)
+        page = int.from_bytes(head[16:18], "big")
+        page = 65536 if page == 1 else page
+        size = path.stat().st_size
+    except OSError:
+        return ""
+    if page >= 512 and size % page:
+        return f", and it is cut short ({size} bytes is not a whole number of its {page}-byte pages)"
+    return ""
 
 
 def _writer_lock(path: Path) -> int:
@@ -451,10 +666,25 @@ class Store:
                    "config": config}
         return unpack(layouts[layout], blob, context)
 
+    def _decoded(self, run_key: str, *args) -> tuple[str, dict[str, Any]]:
+        """``(result JSON, parsed result)`` of run ``run_key`` (:meth:`_result_json` arguments), or a one-line
+        :class:`ConfigError` naming the run when its stored result does not decode."""
+        try:
+            text = self._result_json(*args)
+            return text, json.loads(text)
+        except _DECODE_ERRORS as exc:
+            raise _damaged(self.path, f"the stored result of run {run_key} does not decode", exc) from None
+
+    def _config_of(self, point: int, config_json: str) -> dict[str, Any]:
+        return _json_object(self.path, config_json, f"the configuration of grid point {point}")
+
+    def _labels_of(self, point: int, labels_json: str) -> dict[str, Any]:
+        return _json_object(self.path, labels_json, f"labels_json of grid point {point}")
+
     def runs(self, experiment: str, with_results: bool = False) -> list[StoredRun]:
         """Every stored run of ``experiment``, ordered by ``run_key`` (independent of finishing order)."""
         points = self._point_rows(experiment)
-        labels = {pid: json.loads(p[1]) for pid, p in points.items()}
+        labels = {pid: self._labels_of(pid, p[1]) for pid, p in points.items()}
         cols = "run_key, point, rep, seed, t_90, t_end, censored"
         if with_results:
             cols += ", code_version, layout, result"
@@ -465,12 +695,12 @@ class Store:
         for row in self._run_rows(points, cols, experiment):
             _, _, config_key, config_json, key = points[row[1]]
             result = None
+            run_key = key(row[0], row[3])
             if with_results:
                 if row[1] not in parsed:
-                    parsed[row[1]] = json.loads(config_json)
-                result = json.loads(self._result_json(layouts, parsed[row[1]], row[4], row[5], row[6], row[3],
-                                                      row[7], row[8], row[9]))
-            run_key = key(row[0], row[3])
+                    parsed[row[1]] = self._config_of(row[1], config_json)
+                result = self._decoded(run_key, layouts, parsed[row[1]], row[4], row[5], row[6], row[3],
+                                       row[7], row[8], row[9])[1]
             out.append(StoredRun(run_key, experiment, labels[row[1]], row[2], row[3], config_key, row[4],
                                  row[5], bool(row[6]), result, metrics.get(run_key)))
         out.sort(key=lambda r: r.run_key)
@@ -489,11 +719,12 @@ class Store:
             "SELECT point, rep, seed, t_90, t_end, censored, code_version, layout, result FROM runs WHERE rowid = ?",
             (rowid,)).fetchone()
         experiment, labels, config_key, config_json, _ = points[point]
-        result = json.loads(self._result_json(self._all_layouts(), json.loads(config_json), t90, tend, cens, seed,
-                                              version, layout, blob))
+        result = self._decoded(run_key, self._all_layouts(), self._config_of(point, config_json), t90, tend, cens,
+                               seed, version, layout, blob)[1]
         metrics = dict(self._con.execute("SELECT name, value FROM metrics WHERE run_key = ? ORDER BY name",
                                          (run_key,))) if self._has_table("metrics") else {}
-        return StoredRun(run_key, experiment, json.loads(labels), rep, seed, config_key, t90, tend, bool(cens), result,
+        return StoredRun(run_key, experiment, self._labels_of(point, labels), rep, seed, config_key, t90, tend,
+                         bool(cens), result,
                          metrics or None)
 
     def rows(self, experiment: str | None = None) -> Iterator[dict[str, Any]]:
@@ -512,8 +743,9 @@ class Store:
                 _, point, rep, seed, t90, tend, cens, version, fin, layout, blob = found[rowid]
                 exp, labels, ck, cj, _ = points[point]
                 if point not in parsed:
-                    parsed[point] = json.loads(cj)
-                result_json = self._result_json(layouts, parsed[point], t90, tend, cens, seed, version, layout, blob)
+                    parsed[point] = self._config_of(point, cj)
+                result_json = self._decoded(key, layouts, parsed[point], t90, tend, cens, seed, version, layout,
+                                            blob)[0]
                 yield {"run_key": key, "experiment": exp, "labels_json": labels, "rep": rep, "config_key": ck,
                        "config_json": cj, "seed": seed, "t_90": t90, "t_end": tend, "censored": cens,
                        "result_json": result_json, "code_version": version, "finished_at": _time_out(fin)}
@@ -566,6 +798,15 @@ class Store:
             return out
         keys = self.keys(experiment)
         return {k: v for k, v in out.items() if k in keys}
+
+    def has_collected(self, run_keys: Iterable[str] | None = None) -> bool:
+        """Whether per-step data is stored (for one of ``run_keys`` when given)."""
+        if not self._has_table("collected"):
+            return False
+        if run_keys is None:
+            return self._con.execute("SELECT 1 FROM collected LIMIT 1").fetchone() is not None
+        wanted = set(run_keys)
+        return any(k in wanted for (k,) in self._con.execute("SELECT run_key FROM collected"))
 
     def collected(self, experiment: str | None = None, run_keys: Iterable[str] | None = None):
         """The stored per-step data as one long DataFrame: ``run_key``, ``experiment``, the label
@@ -628,9 +869,16 @@ class _StoreV1(Store):
         if with_results:
             cols += ", result_json"
         cur = self._con.execute(f"SELECT {cols} FROM runs WHERE {where} ORDER BY run_key", args)
-        return [StoredRun(run_key=row[0], experiment=row[1], labels=json.loads(row[2]), rep=row[3], seed=row[4],
-                          config_key=row[5], t_90=row[6], t_end=row[7], censored=bool(row[8]),
-                          result=json.loads(row[9]) if with_results else None) for row in cur]
+        def result(row) -> Any:
+            try:
+                return json.loads(row[9])
+            except _DECODE_ERRORS as exc:
+                raise _damaged(self.path, f"the stored result of run {row[0]} is not JSON", exc) from None
+
+        return [StoredRun(run_key=row[0], experiment=row[1],
+                          labels=_json_object(self.path, row[2], f"labels_json of run {row[0]}"), rep=row[3],
+                          seed=row[4], config_key=row[5], t_90=row[6], t_end=row[7], censored=bool(row[8]),
+                          result=result(row) if with_results else None) for row in cur]
 
     def run(self, run_key: str) -> StoredRun | None:
         found = self._runs_where("run_key = ?", (run_key,), True)
@@ -666,7 +914,13 @@ def open_store(path: str | Path, readonly: bool = False) -> Store:
     if readonly:
         if version is None:
             raise ConfigError("--store", str(path), "does not exist (run an experiment with --store first)")
-        return (_StoreV1 if version == 1 else Store)(_connect_readonly(p), p, readonly=True)
+        con = _connect_readonly(p)
+        try:
+            check_integrity(con, p, version)
+        except BaseException:
+            con.close()
+            raise
+        return (_StoreV1 if version == 1 else Store)(con, p, readonly=True)
     if version == 1:
         raise ConfigError("--store", str(path), "is a version-1 ledger: it can be read (table, plot, export) but "
                                                 "not extended; convert it first: swarmforage ledger convert "
@@ -689,6 +943,8 @@ def open_store(path: str | Path, readonly: bool = False) -> Store:
             con.execute(f"PRAGMA page_size = {PAGE_SIZE}")
         con.execute("PRAGMA journal_mode=WAL")
         con.execute("PRAGMA synchronous=NORMAL")
+        if version is not None:
+            check_integrity(con, p, version)  # a damaged ledger is not extended
         con.execute("BEGIN IMMEDIATE")  # proves it can be written now, before any run is computed
         if version is None:
             for statement in filter(str.strip, _SCHEMA.split(";")):
@@ -824,3 +1080,160 @@ def export_collected(store: Store, path: str | Path, fmt: str = "parquet", exper
     else:
         frame.to_csv(out, index=False)
     return len(frame)
+
+
+# --------------------------------------------------------------------------- checking and recovering
+@dataclass
+class LedgerCheck:
+    """What :func:`check_ledger` found: ``problems`` empty means the ledger is intact."""
+
+    path: Path
+    version: int | None
+    runs: int | None  # rows the runs table claims (None: it cannot be counted)
+    readable: int  # runs whose row and result read and decode
+    experiments: list[str] = field(default_factory=list)
+    problems: list[str] = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        return not self.problems
+
+
+def _raw_readonly(path: Path) -> tuple[sqlite3.Connection, int]:
+    """A read-only connection to a (possibly damaged) ledger and its schema version, without the integrity check."""
+    version = _inspect(path)
+    if version is None:
+        raise ConfigError("LEDGER", str(path), "does not exist or is empty")
+    return _connect_readonly(path), version
+
+
+def _intact_runs(con: sqlite3.Connection, path: Path, version: int, problems: list[str]) -> Iterator[tuple[NewRun, str]]:
+    """Every run of a (possibly damaged) ledger whose row reads and whose result decodes, as ``(NewRun, finished_at)``;
+    each run that does not is one line in ``problems``."""
+    if version == 1:
+        for row in _rows_one_by_one(con, "runs", ", ".join(RUN_COLUMNS)):
+            r = dict(zip(RUN_COLUMNS, row))
+            try:
+                for name in ("labels_json", "config_json"):
+                    if not isinstance(json.loads(r[name]), dict):
+                        raise ValueError(f"{name} is not a JSON object")
+                json.loads(r["result_json"])
+                run = NewRun(**{k: r[k] for k in NewRun.__dataclass_fields__ if k in r})
+                int(run.rep), int(run.seed)
+            except _DECODE_ERRORS as exc:
+                problems.append(f"run {r['run_key']}: {type(exc).__name__}: {exc}")
+                continue
+            yield run, str(r["finished_at"])
+        return
+    points: dict[int, tuple] = {}
+    for pid, exp, labels, key in _rows_one_by_one(con, "points", "point, experiment, labels_json, config_key"):
+        points[pid] = (exp, labels, key)
+    configs = {k: c for k, c in _rows_one_by_one(con, "configs", "config_key, config_json")}
+    layouts = {k: t for k, t in _rows_one_by_one(con, "layouts", "layout, layout_json")}
+    keys: dict[str, _Keys] = {}
+    for row in _rows_one_by_one(con, "runs", "rowid, run_key, point, rep, seed, t_90, t_end, censored, code_version, "
+                                             "finished_at, layout, result"):
+        rowid, stored, point, rep, seed, t90, tend, cens, version_text, fin, layout, blob = row
+        try:
+            if point not in points:
+                raise KeyError(f"grid point {point} does not read")
+            exp, labels, ck = points[point]
+            if ck not in configs:
+                raise KeyError(f"configuration {ck} does not read")
+            cj = configs[ck]
+            labels_obj, config_obj = json.loads(labels), json.loads(cj)
+            if not isinstance(labels_obj, dict) or not isinstance(config_obj, dict):
+                raise ValueError("labels or configuration not a JSON object")
+            if isinstance(rep, bool) or not isinstance(rep, int) or not isinstance(seed, int):
+                raise TypeError(f"rep {rep!r} or seed {seed!r} is not an integer")
+            if cj not in keys:
+                keys[cj] = _Keys(cj)
+            run_key = keys[cj](stored, seed)
+            result_json = Store._result_json(layouts, config_obj, t90, tend, cens, seed, version_text, layout, blob)
+            json.loads(result_json)
+        except _DECODE_ERRORS as exc:
+            problems.append(f"runs row {rowid}: {type(exc).__name__}: {exc}")
+            continue
+        yield (NewRun(run_key, exp, labels, rep, ck, cj, seed, t90, tend, bool(cens), result_json, version_text),
+               _time_out(fin))
+
+
+def check_ledger(path: str | Path) -> LedgerCheck:
+    """Check a ledger fully: SQLite's ``PRAGMA integrity_check``, the schema's invariants, and that every
+    run's row reads and its result decodes. Never writes; works on a damaged ledger (that is its use)."""
+    p = Path(path)
+    con, version = _raw_readonly(p)
+    report = LedgerCheck(p, version, None, 0)
+    try:
+        try:
+            report.problems.extend(_problems(con, version, full=True, limit=20))
+        except sqlite3.DatabaseError as exc:
+            report.problems.append(f"SQLite cannot read it ({exc})")
+        try:
+            report.runs = con.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+        except sqlite3.DatabaseError as exc:
+            report.problems.append(f"the runs table cannot be counted ({exc})")
+        experiments: set[str] = set()
+        bad_runs: list[str] = []
+        for run, _ in _intact_runs(con, p, version, bad_runs):
+            report.readable += 1
+            experiments.add(run.experiment)
+        report.problems.extend(bad_runs)
+        if report.runs is not None and report.readable < report.runs and not bad_runs:
+            report.problems.append(f"{report.runs - report.readable} run(s) cannot be read")
+        report.experiments = sorted(experiments)
+    finally:
+        con.close()
+    return report
+
+
+def recover_ledger(source: str | Path, target: str | Path, batch: int = 2000, progress=None) -> tuple[int, LedgerCheck]:
+    """Copy every intact run of a (possibly damaged) ledger ``source`` into a new ledger ``target``.
+
+    A run is copied when its row reads and its result decodes (:func:`check_ledger` counts the
+    same); its per-step data, metrics and the experiments' plug-in identities are copied when they
+    read. Returns ``(runs copied, the check of source)``; ``target`` passes :func:`check_ledger`.
+    ``target`` must not exist; on any failure it is removed.
+    """
+    src_path, dst_path = Path(source), Path(target)
+    if dst_path.exists():
+        raise ConfigError("NEW", str(target), "already exists; recover into a new file")
+    if src_path.resolve() == dst_path.resolve():
+        raise ConfigError("NEW", str(target), "must differ from OLD")
+    report = check_ledger(src_path)
+    con, version = _raw_readonly(src_path)
+    copied = 0
+    try:
+        with open_store(dst_path) as dst:
+            pending: list[tuple[NewRun, str]] = []
+            keys: set[str] = set()
+            for item in _intact_runs(con, src_path, version, []):
+                pending.append(item)
+                keys.add(item[0].run_key)
+                if len(pending) >= batch:
+                    copied += dst._insert(pending)
+                    pending.clear()
+                    if progress:
+                        progress(copied, report.readable)
+            copied += dst._insert(pending)
+            if progress:
+                progress(copied, report.readable)
+            tables = {name for (name,) in con.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+            extra = [("collected", "run_key, data", "INSERT OR IGNORE INTO collected (run_key, data) VALUES (?, ?)"),
+                     ("metrics", "run_key, name, value",
+                      "INSERT OR IGNORE INTO metrics (run_key, name, value) VALUES (?, ?, ?)"),
+                     ("plugins", "experiment, plugin, identity",
+                      "INSERT OR IGNORE INTO plugins (experiment, plugin, identity) VALUES (?, ?, ?)")]
+            dst._con.execute("BEGIN IMMEDIATE")
+            for name, cols, insert in extra:
+                if name in tables:
+                    rows = [r for r in _rows_one_by_one(con, name, cols) if name == "plugins" or r[0] in keys]
+                    dst._con.executemany(insert, rows)
+            dst._con.execute("COMMIT")
+    except BaseException:
+        for suffix in ("", "-wal", "-shm"):
+            Path(f"{dst_path}{suffix}").unlink(missing_ok=True)
+        raise
+    finally:
+        con.close()
+    return copied, report

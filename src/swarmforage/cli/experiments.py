@@ -226,10 +226,74 @@ def _cmd_export(args: argparse.Namespace) -> int:
     from .common import refuse_overwriting_inputs
 
     refuse_overwriting_inputs({"--out": args.out}, {"--store": args.store})
+    if Path(args.out).is_dir():
+        raise ConfigError("--out", args.out, "is a folder; must be a file path (e.g. runs.csv)")
     export = export_collected if args.what == "collected" else export_runs
-    with open_store(args.store, readonly=True) as store, atomic_path(args.out) as tmp:  # old --out kept on failure
-        n = export(store, tmp, args.format, args.experiment)
+    with open_store(args.store, readonly=True) as store:
+        _check_export_selection(store, args)  # an empty selection is an error, not an empty file
+        with atomic_path(args.out) as tmp:  # old --out kept on failure
+            n = export(store, tmp, args.format, args.experiment)
     print(f"wrote {n} {'per-step rows' if args.what == 'collected' else 'runs'} to {args.out}", file=sys.stderr)
+    return 0
+
+
+def _check_export_selection(store, args: argparse.Namespace) -> None:
+    """Refuse (exit 2, nothing written) an ``--experiment`` the ledger lacks, and a selection of no rows."""
+    names = store.experiments()
+    if args.experiment is not None and args.experiment not in names:
+        raise ConfigError("--experiment", args.experiment, f"is not in {args.store} (its experiments: "
+                                                           f"{', '.join(names) or 'none'})")
+    if args.what == "collected":
+        keys = store.keys(args.experiment) if args.experiment is not None else None
+        if not store.has_collected(keys):
+            where = f"experiment {args.experiment!r} of {args.store}" if args.experiment else str(args.store)
+            raise ConfigError("--what", "collected", f"{where} holds no per-step data (collect it with "
+                                                     "swarmforage experiment FILE.toml --collect STEPS)")
+    elif store.count(args.experiment) == 0:
+        raise ConfigError("--store", args.store, "holds no runs to export")
+
+
+def _cmd_ledger_check(args: argparse.Namespace) -> int:
+    from ..store import check_ledger
+
+    report = check_ledger(args.ledger)
+    if report.ok:
+        print(f"{args.ledger}: intact (schema {report.version}): {report.readable} runs of "
+              f"{len(report.experiments)} experiment(s), every row reads and every result decodes")
+        return 0
+    for line in report.problems[:20]:
+        print(f"{args.ledger}: {line}")
+    if len(report.problems) > 20:
+        print(f"{args.ledger}: ... {len(report.problems) - 20} more problems")
+    total = report.runs if report.runs is not None else "an unknown number of"
+    raise ConfigError("LEDGER", args.ledger, f"is damaged ({len(report.problems)} problem(s), listed above); "
+                                             f"{report.readable} of {total} runs read intact (copy them with "
+                                             f"swarmforage ledger recover {args.ledger} NEW.sqlite)")
+
+
+def _cmd_ledger_recover(args: argparse.Namespace) -> int:
+    from ..progress import advance, bar
+    from ..store import check_ledger, recover_ledger
+
+    shown = None
+
+    def progress(done: int, total: int) -> None:
+        nonlocal shown
+        if shown is None:
+            shown = bar(total, "ledger recover", unit="runs")
+        advance(shown, done)
+
+    try:
+        copied, report = recover_ledger(args.old, args.new, progress=progress)
+    finally:
+        if shown is not None:
+            shown.close()
+    after = check_ledger(args.new)
+    if not after.ok:  # pragma: no cover - a copy of intact runs is intact
+        raise ConfigError("NEW", args.new, f"did not check intact after the copy: {after.problems[0]}")
+    total = report.runs if report.runs is not None else "an unknown number of"
+    lost = "" if report.ok else f"; {len(report.problems)} problem(s) found in {args.old} (swarmforage ledger check)"
+    print(f"recovered {copied} of {total} runs from {args.old} into {args.new} (checked intact){lost}", file=sys.stderr)
     return 0
 
 
@@ -347,7 +411,7 @@ def register(subparsers) -> None:
                    help="runs (one row each, default) or the per-step data collected with --collect")
     p.set_defaults(handler=_cmd_export)
 
-    p = subparsers.add_parser("ledger", help="ledger maintenance: convert an older ledger to the current schema")
+    p = subparsers.add_parser("ledger", help="ledger maintenance: convert, check, recover")
     sub = p.add_subparsers(dest="ledger_command", metavar="ACTION")
     sub.required = True
     c = sub.add_parser("convert", help="copy a ledger (schema 1 or 2) into a new schema-2 file, checking every row",
@@ -356,6 +420,19 @@ def register(subparsers) -> None:
     c.add_argument("old", metavar="OLD")
     c.add_argument("new", metavar="NEW")
     c.set_defaults(handler=_cmd_ledger_convert)
+    c = sub.add_parser("check", help="check a ledger fully: SQLite's integrity check, the schema, every run's result",
+                       description="Reads LEDGER (never writes): SQLite's PRAGMA integrity_check, the schema's "
+                                   "invariants, and that every run's row reads and its result decodes. Exit 0 when "
+                                   "intact; else the problems, and exit 2.")
+    c.add_argument("ledger", metavar="LEDGER")
+    c.set_defaults(handler=_cmd_ledger_check)
+    c = sub.add_parser("recover", help="copy every intact run of a damaged ledger into a new ledger",
+                       description="Copies every run of OLD whose row reads and whose result decodes (with its "
+                                   "per-step data and metrics) into the new file NEW (which must not exist), then "
+                                   "checks NEW.")
+    c.add_argument("old", metavar="OLD")
+    c.add_argument("new", metavar="NEW")
+    c.set_defaults(handler=_cmd_ledger_recover)
 
     p = subparsers.add_parser("reproduce", help="run every experiment, write figures, tables and a report")
     p.add_argument("--out", required=True, help="output folder")
