@@ -64,3 +64,68 @@ run = { max_time = 300.0 }
 [axes]
 algorithm = ["rw"]
 """
+
+
+# --------------------------------------------------------------------------- crafted ledgers
+#: Stored strings an attacker would plant: each closes an attribute, a tag or a script if written unescaped.
+PAYLOADS = ('"><img src=x onerror="document.title=\'pwned\'">', "</script><script>document.title='pwned'</script>",
+            "<svg onload=\"document.title='pwned'\">", "' onmouseover='document.title=\"pwned\"' x='")
+
+
+def crafted_run(config: dict | None = None, *, seed: int = 1, rep: int = 0, experiment: str = "crafted",
+                labels: dict | None = None, run_key: str | None = None, t_90: float | None = None,
+                t_end: float = 10.0, censored: bool = True, result: dict | None = None):
+    """A ``NewRun`` of a configuration (a ``SimConfig`` dict) whose fields are given, not simulated."""
+    import json
+
+    from swarmforage.config import SimConfig
+    from swarmforage.experiments.base import canonical_json, config_key
+    from swarmforage.experiments.base import run_key as standard_key
+    from swarmforage.store import NewRun
+
+    cfg = SimConfig.from_dict(config or {}).to_dict()
+    cj = canonical_json(cfg)
+    body = result if result is not None else {"config": cfg, "t_90": t_90, "t_end": t_end, "censored": censored}
+    return NewRun(run_key or standard_key(cj, seed), experiment, json.dumps(labels or {"algorithm": "rw"}), rep,
+                  config_key(cj), cj, seed, t_90, t_end, censored, json.dumps(body), "test")
+
+
+def write_ledger(path: Path, runs) -> Path:
+    """A ledger at ``path`` holding ``runs`` (``NewRun``), closed and checkpointed (no WAL file left to copy)."""
+    import sqlite3
+
+    from swarmforage.store import open_store
+
+    with open_store(path) as st:
+        st.add(list(runs))
+    con = sqlite3.connect(path)
+    con.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+    con.close()
+    return path
+
+
+def alter_ledger(path: Path, sql: str) -> Path:
+    """Run ``sql`` on a ledger with plain SQLite (as damage or a crafted file would), checkpointed."""
+    import sqlite3
+
+    con = sqlite3.connect(path)
+    con.executescript(sql)
+    con.commit()
+    con.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+    con.close()
+    return path
+
+
+def copy_ledger_rows(source: Path, target: Path, change=None) -> Path:
+    """``target``: every run of ledger ``source`` (real simulated runs), each passed through ``change(row)``
+    (a dict of ``RUN_COLUMNS``; return it changed, or ``None`` to drop it)."""
+    from swarmforage.store import NewRun, open_store
+
+    with open_store(source, readonly=True) as src:
+        rows = list(src.rows())
+    out = []
+    for row in rows:
+        row = change(dict(row)) if change else row
+        if row is not None:
+            out.append(NewRun(**{k: row[k] for k in NewRun.__dataclass_fields__ if k in row}))
+    return write_ledger(target, out)

@@ -107,7 +107,7 @@ def test_export_to_a_folder_path_fails_in_one_line(tmp_path, ledger):
     (tmp_path / "out.csv" / "keep").write_text("x")
     before = snapshot(tmp_path)
     proc = run_cli(["export", "--store", "runs.sqlite", "--format", "csv", "--out", "out.csv"], tmp_path)
-    assert_failed_cleanly(proc, 1, must_say="a folder is there")
+    assert_failed_cleanly(proc, 2, must_say="--out = 'out.csv': is a folder", max_lines=1)  # a bad argument: exit 2
     assert_unchanged(before, tmp_path)
 
 

@@ -195,6 +195,7 @@ class ReplayCache:
         self.computed = 0  # replays simulated so far (cache misses)
         self.running = 0  # replays simulating now
         self.peak_running = 0  # most replays that simulated at once
+        self.peak_admitted = 0  # most replays running or waiting at once
 
     def stop(self) -> None:
         """Make every waiting and running replay give up (503); later ones are refused."""
@@ -228,6 +229,7 @@ class ReplayCache:
                 raise Refused(503, f"{self._admitted} replays are running or waiting (at most {self.max_running} "
                                    f"run at once, {self.max_waiting} wait); try again in a few seconds")
             self._admitted += 1
+            self.peak_admitted = max(self.peak_admitted, self._admitted)
             lock = self._locks.setdefault(run.run_key, threading.Lock())
         try:
             self._wait(lock)
