@@ -931,6 +931,12 @@ def open_store(path: str | Path, readonly: bool = False) -> Store:
         raise ConfigError("--store", str(path), f"cannot be written: folder {p.parent} is read-only")
     if version is not None and not os.access(p, os.W_OK):
         raise ConfigError("--store", str(path), "cannot be written: the file is read-only")
+    if version is not None:  # a damaged ledger is not extended: checked on a read-only connection, untouched
+        checking = _connect_readonly(p)
+        try:
+            check_integrity(checking, p, version)
+        finally:
+            checking.close()
     try:
         # autocommit mode: every transaction below is explicit
         con = sqlite3.connect(str(p), timeout=30.0, isolation_level=None)
@@ -943,8 +949,6 @@ def open_store(path: str | Path, readonly: bool = False) -> Store:
             con.execute(f"PRAGMA page_size = {PAGE_SIZE}")
         con.execute("PRAGMA journal_mode=WAL")
         con.execute("PRAGMA synchronous=NORMAL")
-        if version is not None:
-            check_integrity(con, p, version)  # a damaged ledger is not extended
         con.execute("BEGIN IMMEDIATE")  # proves it can be written now, before any run is computed
         if version is None:
             for statement in filter(str.strip, _SCHEMA.split(";")):
