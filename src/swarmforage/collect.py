@@ -42,6 +42,7 @@ step that is a multiple of k, and at the last step of the run (if it is not one 
 from __future__ import annotations
 
 import math
+import numbers
 import re
 import weakref
 from dataclasses import dataclass, field
@@ -54,6 +55,9 @@ from .modes import SIGNAL_NAMES, STATE_NAMES
 
 __all__ = ["Collect", "Collector", "REPORTERS", "BUILTIN", "register_reporter", "as_collect", "frame_from_columns",
            "COLUMNS", "check_collect_out", "write_collected", "summary_lines", "columns_from_frame", "encode_collected", "decode_collected"]
+
+#: Largest sampling interval, steps (the engine's step counter is an int64).
+MAX_EVERY = 2**62
 
 #: Columns of a collected DataFrame, in order.
 COLUMNS = ("time", "step", "reporter", "robot", "value")
@@ -252,6 +256,26 @@ REPORTERS: dict[str, ReporterFactory] = {
 }
 
 
+_REPORTER_RETURNS = "must return a number, a {part: number} mapping or an (n,) array of numbers"
+
+
+def _sample_value(name: str, value: Any, part: Any = None) -> float:
+    """One sample as a float: a real number (not a text, a nested mapping or a value beyond a float's range),
+    else a one-line :class:`ConfigError` naming the reporter (and the part of its mapping)."""
+    where = f"reporter {name}" if part is None else f"reporter {name}, part {part!r}"
+    if isinstance(value, float):
+        return value
+    if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, (numbers.Real, np.generic)):
+        raise ConfigError(where, type(value).__name__, _REPORTER_RETURNS)
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(where, type(value).__name__, _REPORTER_RETURNS) from None
+    except OverflowError:
+        raise ConfigError(where, f"an int of {len(str(value))} digits", "is beyond a float's range (about ±1.8e308)") \
+            from None
+
+
 def _check_name(name: Any, field_name: str = "reporter") -> str:
     if not isinstance(name, str) or not _NAME.match(name):
         raise ConfigError(field_name, name, "must be a name of letters, digits, '_', '.' or '-' (not starting with a digit)")
@@ -290,6 +314,8 @@ class Collect:
     def __post_init__(self) -> None:
         if isinstance(self.every, bool) or not isinstance(self.every, (int, np.integer)) or self.every < 1:
             raise ConfigError("collect.every", self.every, "must be an integer number of steps >= 1")
+        if self.every > MAX_EVERY:  # the engine counts steps in int64: refused here, before any run
+            raise ConfigError("collect.every", self.every, f"must be at most {MAX_EVERY} steps (2^62)")
         object.__setattr__(self, "every", int(self.every))
         if self.reporters is not None:
             names = (self.reporters,) if isinstance(self.reporters, str) else tuple(self.reporters)
@@ -407,25 +433,24 @@ class Collector:
         for name, fn in self._reporters:
             out = fn(sim)
             kind = type(out)
-            if kind is int or kind is float:  # the common case first: abc checks cost µs
-                steps.append(k); rep.append(self._code(name)); rob.append(-1); val.append(float(out))
+            if kind is float:  # the common case first: abc checks cost µs
+                steps.append(k); rep.append(self._code(name)); rob.append(-1); val.append(out)
             elif kind is dict or isinstance(out, Mapping):
                 parts = tuple(out)
+                values = [_sample_value(name, out[p], p) for p in parts]
                 known = self._parts.get(name)
                 if known is None or known[0] != parts:
                     known = self._parts[name] = (parts, [self._code(f"{name}.{p}") for p in parts])
                 m = len(parts)
-                steps.extend([k] * m); rep.extend(known[1]); rob.extend([-1] * m); val.extend(map(float, out.values()))
+                steps.extend([k] * m); rep.extend(known[1]); rob.extend([-1] * m); val.extend(values)
             elif isinstance(out, np.ndarray) and out.ndim == 1:
+                if out.dtype.kind not in "biuf":
+                    raise ConfigError(f"reporter {name}", f"an array of {out.dtype}", _REPORTER_RETURNS)
                 code = self._code(name)
                 m = out.shape[0]
                 steps.extend([k] * m); rep.extend([code] * m); rob.extend(range(m)); val.extend(out.astype(float).tolist())
             else:
-                try:
-                    v = float(out)
-                except (TypeError, ValueError):
-                    raise ConfigError(f"reporter {name}", type(out).__name__,
-                                      "must return a number, a {part: number} mapping or an (n,) array") from None
+                v = _sample_value(name, out)
                 steps.append(k); rep.append(self._code(name)); rob.append(-1); val.append(v)
 
     def columns(self) -> dict[str, Any]:
@@ -500,18 +525,26 @@ def check_collect_out(every: Any, path: str | None, json_mode: bool = False) -> 
         return
     if not path.endswith(OUT_SUFFIXES):
         raise ConfigError("--collect-out", path, "must end in " + " or ".join(OUT_SUFFIXES))
+    if Path(path).is_dir():
+        raise ConfigError("--collect-out", path, "is a folder; must be a file path")
     parent = Path(path).resolve().parent
     if not parent.is_dir() or not os.access(parent, os.W_OK):
         raise ConfigError("--collect-out", path, f"must be a writable path (folder {parent} does not exist or is read-only)")
 
 
 def write_collected(frame, path: str) -> None:
-    """Write a collected DataFrame as CSV or Parquet (by the suffix; ``reporter`` as text)."""
+    """Write a collected DataFrame as CSV or Parquet (by the suffix; ``reporter`` as text).
+
+    Atomic (:func:`swarmforage.atomic.atomic_path`): written to a temporary file beside ``path`` and
+    renamed when complete, so a failed write leaves the old file as it was; the error names ``path``."""
+    from .atomic import atomic_path
+
     out = frame.assign(reporter=frame["reporter"].astype(str))
-    if str(path).endswith(".parquet"):
-        out.to_parquet(path, index=False)
-    else:
-        out.to_csv(path, index=False)
+    with atomic_path(path) as tmp:
+        if str(path).endswith(".parquet"):
+            out.to_parquet(tmp, index=False)
+        else:
+            out.to_csv(tmp, index=False)
 
 
 def summary_lines(frame, path: str | None) -> list[str]:

@@ -24,13 +24,17 @@ metric from a file (``path/to/file.py:NAME``, :func:`load_metric`) is re-importe
 from __future__ import annotations
 
 import math
+import numbers
 import re
+from collections.abc import Mapping
 from typing import Any, Callable, Iterable
+
+import numpy as np
 
 from .config import ConfigError
 from .core.imports import load_spec
 
-__all__ = ["METRICS", "register_metric", "get_metric", "load_metric", "compute_metrics", "RESERVED"]
+__all__ = ["METRICS", "register_metric", "get_metric", "load_metric", "compute_metrics", "metric_value", "RESERVED"]
 
 #: Registered metrics by name.
 METRICS: dict[str, Callable[[Any], float]] = {}
@@ -84,12 +88,34 @@ def compute_metrics(result, functions: Iterable[tuple[str, Callable[[Any], float
     out: dict[str, float | None] = {}
     for name, fn in functions:
         value = fn(result)
-        if value is None:
-            out[name] = None
-            continue
-        try:
-            v = float(value)
-        except (TypeError, ValueError):
-            raise ConfigError(f"metric {name}", type(value).__name__, "must return a number (or None)") from None
-        out[name] = v if math.isfinite(v) else None
+        out[name] = metric_value(f"metric {name}", value)
+    return out
+
+
+def metric_value(field_name: str, value: Any) -> float | None:
+    """``value`` as a float for the ledger: a real number (int, float, numpy scalar), ``None`` for
+    ``None`` or a non-finite float. A text (even ``"1.5"``), a mapping, a sequence, or an integer
+    beyond a float's range (``10**400``) is a one-line :class:`ConfigError` naming ``field_name``."""
+    if value is None:
+        return None
+    if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, (numbers.Real, np.generic)):
+        raise ConfigError(field_name, _shown(value), "must return a number (or None)")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(field_name, _shown(value), "must return a number (or None)") from None
+    except OverflowError:
+        raise ConfigError(field_name, _shown(value), "is beyond a float's range (about ±1.8e308)") from None
+    return v if math.isfinite(v) else None
+
+
+def _shown(value: Any) -> str:
+    """A returned value as the error shows it: its type and at most 40 characters."""
+    try:
+        text = repr(value)
+    except Exception:  # noqa: BLE001 - a value whose repr fails is still named by its type
+        text = "?"
+    if isinstance(value, int) and len(text) > 40:
+        text = f"{text[:12]}… ({len(text)} digits)"
+    return f"{type(value).__name__} {text[:40]}"
     return out

@@ -34,6 +34,7 @@ array              shape        meaning
 from __future__ import annotations
 
 import json
+import math
 import os
 import zipfile
 import zlib
@@ -50,12 +51,16 @@ from .modes import SIGNAL_NAMES, STATE_NAMES
 if TYPE_CHECKING:  # pragma: no cover
     from .result import RunResult
 
-__all__ = ["Recording", "save", "load", "record", "check_arrays", "check_writable", "FORMAT_NAME", "FORMAT_VERSION"]
+__all__ = ["Recording", "save", "load", "record", "check_arrays", "check_scalars", "check_writable", "FORMAT_NAME", "FORMAT_VERSION",
+           "MAX_RECORDING_BYTES"]
 
 #: Value of the ``format`` entry of a recording file.
 FORMAT_NAME = "swarmforage-recording"
 #: Version of the file layout; :func:`load` refuses other versions.
 FORMAT_VERSION = 1
+
+#: Most bytes a recording file may unpack to (its arrays uncompressed); :func:`load` refuses larger files.
+MAX_RECORDING_BYTES = 4 * 2**30
 
 #: Per-frame arrays and the dtype :func:`load` gives them.
 _FRAME_DTYPES = {
@@ -108,6 +113,7 @@ class Recording:
 
     def __post_init__(self):
         check_arrays({name: getattr(self, name) for name in (*_FRAME_DTYPES, "targets")}, "recording")
+        check_scalars({name: getattr(self, name) for name in _SCALARS}, "recording")
 
     @property
     def n_frames(self) -> int:
@@ -174,15 +180,69 @@ def check_arrays(arrays: dict[str, Any], source: str) -> None:
             bad(name, f"shape {shapes[name]}",
                 f"must have shape {shape} to match {f} frames in times, {n} robots in pos and {n_t} targets "
                 "(a truncated or inconsistent recording)")
+    for name in _FRAME_DTYPES:
+        kind = np.asarray(arrays[name]).dtype.kind
+        if kind not in "biuf":  # text, objects, complex: not numbers
+            bad(name, f"dtype {np.asarray(arrays[name]).dtype}", "must hold numbers")
+    if np.asarray(arrays["targets"]).dtype.kind not in "biuf":
+        bad("targets", f"dtype {np.asarray(arrays['targets']).dtype}", "must hold numbers")
     times = np.asarray(arrays["times"], dtype=float)
     if not np.all(np.isfinite(times)) or np.any(np.diff(times) < 0):
         bad("times", "not finite and non-decreasing", "snapshot times must be finite and non-decreasing (s)")
+    for name, unit in (("pos", "m"), ("heading", "rad"), ("targets", "m")):
+        a = np.asarray(arrays[name], dtype=float)
+        if a.size and not np.all(np.isfinite(a)):
+            at = np.argwhere(~np.isfinite(a))[0]
+            bad(name, f"{a[tuple(at)]} at index {tuple(int(i) for i in at)}", f"must be finite numbers ({unit})")
+    for name in ("state", "broadcast", "carried", "picked"):
+        a = np.asarray(arrays[name])
+        if a.dtype.kind == "f" and a.size and not np.all(a == np.round(a)):  # a cast would silently truncate
+            bad(name, "fractional codes", "must hold whole numbers (codes and counts)")
+    picked = np.asarray(arrays["picked"])
+    if picked.dtype.kind != "b" and picked.size and not np.all((picked == 0) | (picked == 1)):
+        bad("picked", f"values {picked.min()}..{picked.max()}", "must be true/false (0 or 1)")
+    carried = np.asarray(arrays["carried"])
+    if carried.size and (carried.min() < 0 or carried.max() > np.iinfo(np.int16).max):
+        bad("carried", f"values {carried.min()}..{carried.max()}", "must be counts in 0..32767")
     for name, top, names in (("state", len(STATE_NAMES) - 1, STATE_NAMES),
                              ("broadcast", len(SIGNAL_NAMES), ("silent",) + SIGNAL_NAMES)):
         a = np.asarray(arrays[name])
         if a.size and (a.min() < 0 or a.max() > top):
             bad(name, f"codes {int(a.min())}..{int(a.max())}",
                 f"codes must be 0..{top} ({', '.join(f'{k} {s}' for k, s in enumerate(names))})")
+
+
+def check_scalars(values: dict[str, Any], source: str) -> None:
+    """Check a recording's sizes: ``arena_side`` finite and > 0, ``nest_radius`` finite in ``[0, L/2)``,
+    ``robot_radius`` finite, > 0 and < L/2 (m). Raises :class:`ConfigError` naming ``source: name``."""
+    got: dict[str, float] = {}
+    for name in _SCALARS:
+        v = values[name]
+        try:
+            f = float(v)
+        except (TypeError, ValueError):
+            raise ConfigError(f"{source}: {name}", v, "must be a number (m)") from None
+        if isinstance(v, (str, bytes)) or not math.isfinite(f):
+            raise ConfigError(f"{source}: {name}", v, "must be a finite number (m)")
+        got[name] = f
+    L = got["arena_side"]
+    if L <= 0:
+        raise ConfigError(f"{source}: arena_side", L, "must be > 0 m")
+    if not 0 <= got["nest_radius"] < L / 2:
+        raise ConfigError(f"{source}: nest_radius", got["nest_radius"], f"must be in [0, {L / 2:g}) m (half the arena)")
+    if not 0 < got["robot_radius"] < L / 2:
+        raise ConfigError(f"{source}: robot_radius", got["robot_radius"], f"must be in (0, {L / 2:g}) m")
+
+
+def _whole_number(data: Any, src: str, name: str, lo: int, hi: int) -> int:
+    """A stored scalar that must be a whole number in ``[lo, hi)`` (``seed``, ``format_version``)."""
+    a = np.asarray(data)
+    if a.shape != () or a.dtype.kind not in "iub":
+        raise ConfigError(f"{src}: {name}", str(a)[:40], "must be a single whole number")
+    v = int(a)
+    if not lo <= v < hi:
+        raise ConfigError(f"{src}: {name}", v, f"must be in [{lo}, {hi})")
+    return v
 
 
 # --------------------------------------------------------------------------- files
@@ -247,6 +307,10 @@ def load(path: str | os.PathLike) -> Recording:
         if not isinstance(npz, np.lib.npyio.NpzFile):  # a .npy file holds one bare array
             raise ConfigError("recording file", src, not_npz + " (it holds a single .npy array)")
         with npz:
+            unpacked = sum(info.file_size for info in npz.zip.infolist())
+            if unpacked > MAX_RECORDING_BYTES:  # checked before any array is inflated (a zip bomb stays packed)
+                raise ConfigError("recording file", src, f"unpacks to {unpacked:,} bytes, over the limit of "
+                                                         f"{MAX_RECORDING_BYTES:,} (record less often: --record-every)")
             missing = [k for k in (*_META, *_SCALARS, *_FRAME_DTYPES, "targets") if k not in npz.files]
             if missing:
                 raise ConfigError(f"{src}: {missing[0]}", "missing",
@@ -259,8 +323,8 @@ def load(path: str | os.PathLike) -> Recording:
         raise ConfigError("recording file", src, f"{not_npz} ({type(exc).__name__}: {exc})") from None
 
     if str(data["format"]) != FORMAT_NAME:
-        raise ConfigError(f"{src}: format", str(data["format"]), f"must be {FORMAT_NAME!r}")
-    version = int(data["format_version"])
+        raise ConfigError(f"{src}: format", str(data["format"])[:60], f"must be {FORMAT_NAME!r}")
+    version = _whole_number(data["format_version"], src, "format_version", 0, 2**31)
     if version != FORMAT_VERSION:
         raise ConfigError(f"{src}: format_version", version, f"this swarmforage reads version {FORMAT_VERSION}")
     try:
@@ -269,10 +333,11 @@ def load(path: str | os.PathLike) -> Recording:
         raise ConfigError(f"{src}: config_json", "not JSON", f"must hold SimConfig.to_json() text ({exc})") from None
     except ConfigError as exc:
         raise ConfigError(f"{src}: config_json {exc.field_name}", exc.value, exc.allowed) from None
-    for name in ("seed", *_SCALARS):
-        if np.shape(data[name]) != ():
-            raise ConfigError(f"{src}: {name}", f"shape {np.shape(data[name])}", "must be a single number")
-
+    for name in _SCALARS:
+        if np.shape(data[name]) != () or np.asarray(data[name]).dtype.kind not in "biuf":
+            raise ConfigError(f"{src}: {name}", str(data[name])[:40], "must be a single number")
+    seed = _whole_number(data["seed"], src, "seed", 0, 2**64)
+    check_scalars({k: data[k].item() for k in _SCALARS}, src)
     check_arrays({k: data[k] for k in (*_FRAME_DTYPES, "targets")}, src)
     arrays: dict[str, np.ndarray] = {k: np.asarray(data[k], dtype=dt) for k, dt in _FRAME_DTYPES.items()}
     return Recording(
@@ -282,7 +347,7 @@ def load(path: str | os.PathLike) -> Recording:
         nest_radius=float(data["nest_radius"]),
         robot_radius=float(data["robot_radius"]),
         config=config,
-        seed=int(data["seed"]),
+        seed=seed,
     )
 
 

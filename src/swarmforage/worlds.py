@@ -159,15 +159,19 @@ def _read_rows(path: str | Path, field_name: str, columns: tuple[str, ...]) -> n
         body, first_line, width = rows, 1, len(columns)
     out = []
     for line, row in enumerate(body, start=first_line):
-        try:
-            if len(row) != width:
-                raise IndexError
-            vals = [float(row[i]) for i in idx]
-        except (ValueError, IndexError):
-            raise ConfigError(f"{field_name} line {line}", ",".join(row),
-                              f"must hold {width} columns with numbers in {what}") from None
-        if not all(math.isfinite(v) for v in vals):
-            raise ConfigError(f"{field_name} line {line}", ",".join(row), "must hold finite numbers")
+        if len(row) != width:
+            raise ConfigError(f"{field_name} line {line} of {p.name}", ",".join(row),
+                              f"must hold {width} columns with numbers in {what}")
+        vals = []
+        for name, i in zip(columns, idx):
+            where = f"{field_name} line {line}, column {i + 1} ({name}) of {p.name}"
+            try:
+                v = float(row[i])
+            except ValueError:
+                raise ConfigError(where, row[i].strip(), f"must be a number ({what} rows)") from None
+            if not math.isfinite(v):  # a position or a heading: nan or inf is refused, never simulated
+                raise ConfigError(where, row[i].strip(), "must be a finite number")
+            vals.append(v)
         out.append(vals)
     if not out:
         raise ConfigError(field_name, str(path), f"must hold at least one row of {what}")

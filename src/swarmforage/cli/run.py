@@ -153,8 +153,8 @@ def cmd_run(args) -> int:
     record_every = args.record_every if args.record or args.view else None
     if args.record:
         _check_writable(args.record)
-    if args.record or args.view:
-        refuse_overwriting_inputs({"--record": args.record, "--view": args.view},
+    if args.record or args.view or args.collect_out:  # an output is never one of the command's inputs
+        refuse_overwriting_inputs({"--record": args.record, "--view": args.view, "--collect-out": args.collect_out},
                                   {"--config": args.config, "--layout": args.layout, "--starts": args.starts})
     if args.view:
         from ..viz.player import check_html_out

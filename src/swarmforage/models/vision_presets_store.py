@@ -85,12 +85,14 @@ def load_user_presets(directory: str | Path | None = None) -> list[DetectorPrese
     Raises
     ------
     ConfigError
-        a file that is not valid TOML or lacks a field, naming the file.
+        a file that is not valid TOML or lacks a field, a bad value, or a name that is built in or that
+        another file also gives, naming the file.
     """
     folder = presets_dir(directory)
     if not folder.is_dir():
         return []
     out = []
+    seen: dict[str, Path] = {}
     for path in sorted(folder.glob("*.toml")):
         try:
             data = tomllib.loads(path.read_text())
@@ -99,6 +101,14 @@ def load_user_presets(directory: str | Path | None = None) -> list[DetectorPrese
         missing = [f for f in _FIELDS if f not in data]
         if missing:
             raise ConfigError("preset file", str(path), "must define " + ", ".join(_FIELDS) + " (missing " + ", ".join(missing) + ")")
-        preset = DetectorPreset(**{f: data[f] for f in _FIELDS})
-        out.append(_validated(preset, f"{path.name}: "))
+        preset = _validated(DetectorPreset(**{f: data[f] for f in _FIELDS}), f"{path.name}: ")
+        if preset.name in _BUILTIN_NAMES:  # built-ins are looked up first: this file would be ignored silently
+            raise ConfigError(f"{path.name}: name", preset.name, "is a built-in preset's name; rename the preset "
+                                                                 f"in {path}")
+        if preset.name in seen:  # one name, two presets: which one a run used would depend on file order
+            raise ConfigError(f"{path.name}: name", preset.name, f"is also the name of the preset in "
+                                                                 f"{seen[preset.name].name}; each preset needs its "
+                                                                 "own name (rename or remove one file)")
+        seen[preset.name] = path
+        out.append(preset)
     return out

@@ -37,10 +37,33 @@ __all__ = [
     "simulate_shares",
     "mc_table",
     "plot_table",
+    "check_table_size",
+    "MAX_DRAWS",
+    "MAX_OBJECTS_HELD",
+    "MAX_GRID",
 ]
 
 #: The study's 14 values of P_s2s and P_u2s (SPEC §8 vision-foraging, vision-mc, vision-1d).
 GRID: tuple[float, ...] = (0.001, 0.01, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.99, 0.999, 1.0)
+
+
+#: Most random draws one table may take (cells × objects × steps): about ten seconds of one core.
+MAX_DRAWS = 1_000_000_000
+#: Most simulated objects held at once (cells × objects): each costs about 32 bytes while it runs.
+MAX_OBJECTS_HELD = 10_000_000
+#: Most values of a grid axis.
+MAX_GRID = 1000
+
+
+def check_table_size(cells: int, objects: int, steps: int) -> None:
+    """Refuse a table larger than :data:`MAX_DRAWS` draws or :data:`MAX_OBJECTS_HELD` objects held, naming
+    the option to lower (a huge request used to run for minutes with no word)."""
+    if cells * objects > MAX_OBJECTS_HELD:
+        raise ConfigError("objects", objects, f"× {cells} cells = {cells * objects:,} objects held at once, over the "
+                                              f"limit of {MAX_OBJECTS_HELD:,}; use fewer objects or a smaller grid")
+    if cells * objects * steps > MAX_DRAWS:
+        raise ConfigError("steps", steps, f"× {objects} objects × {cells} cells = {cells * objects * steps:,} random "
+                                          f"draws, over the limit of {MAX_DRAWS:,}; use fewer steps or objects")
 
 
 def _check_probabilities(name: str, values: Sequence[float]) -> tuple[float, ...]:
@@ -51,6 +74,8 @@ def _check_probabilities(name: str, values: Sequence[float]) -> tuple[float, ...
         out.append(float(v))
     if not out:
         raise ConfigError(name, list(values), "must hold at least one probability")
+    if len(out) > MAX_GRID:
+        raise ConfigError(name, f"{len(out)} values", f"must hold at most {MAX_GRID} probabilities")
     return tuple(out)
 
 
@@ -97,6 +122,8 @@ def share_variance(p_s2s, p_u2s, steps: int) -> np.ndarray:
     s2s = np.asarray(p_s2s, dtype=float)
     u2s = np.asarray(p_u2s, dtype=float)
     s2s, u2s = np.broadcast_arrays(s2s, u2s)
+    if int(s2s.size) * n > MAX_DRAWS:  # O(n) per cell in Python: bounded like a table's draws
+        raise ConfigError("steps", n, f"× {s2s.size} cells is over the limit of {MAX_DRAWS:,} steps of work")
     lam = s2s - u2s
     p = u2s.copy()
     var_sum = np.zeros_like(p)
@@ -125,6 +152,7 @@ def simulate_shares(p_s2s, p_u2s, objects: int, steps: int, rng: np.random.Gener
     if not isinstance(rng, np.random.Generator):
         raise ConfigError("rng", type(rng).__name__, "must be a numpy.random.Generator")
     s2s, u2s = np.broadcast_arrays(np.asarray(p_s2s, dtype=float), np.asarray(p_u2s, dtype=float))
+    check_table_size(int(s2s.size), objects, steps)
     shape = s2s.shape + (objects,)
     s2s = s2s[..., None]
     u2s = u2s[..., None]
@@ -184,6 +212,7 @@ def mc_table(grid: Sequence[float] = GRID, objects: int = 100, steps: int = 1000
     steps = _check_positive_int("steps", steps)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ConfigError("seed", seed, "must be an integer >= 0")
+    check_table_size(len(grid) ** 2, objects, steps)  # before anything is drawn
     g = np.asarray(grid)
     s2s, u2s = np.meshgrid(g, g, indexing="ij")  # rows: P_s2s, columns: P_u2s
     shares = simulate_shares(s2s, u2s, objects, steps, np.random.default_rng(int(seed)))

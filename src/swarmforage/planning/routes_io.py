@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -91,6 +92,7 @@ def read_routes_csv(path: str | Path, targets: np.ndarray | None = None) -> list
             robot_i, order_i, xy = int(robot), int(order), (float(x), float(y))
         except ValueError:
             raise ConfigError(where, ",".join(row), "robot and order must be integers, x and y numbers") from None
+        _check_finite(f"{where} of {Path(path).name}", xy, (5, 6))
         if kind == "start":
             if robot_i != len(routes) or order_i != 0:
                 raise ConfigError(where, ",".join(row), f"expected the start row of robot {len(routes)} (order 0)")
@@ -107,6 +109,14 @@ def read_routes_csv(path: str | Path, targets: np.ndarray | None = None) -> list
     if not routes:
         raise ConfigError("routes file", str(path), "holds no robot")
     return routes
+
+
+def _check_finite(where: str, xy: tuple[float, float], columns: tuple[int, int]) -> None:
+    """Refuse a non-finite coordinate, naming ``where`` (file and line) and its column: a NaN is
+    never compared (``nan > tolerance`` is false), so it would pass as any target."""
+    for value, column, name in zip(xy, columns, ("x", "y")):
+        if not math.isfinite(value):
+            raise ConfigError(f"{where}, column {column} ({name})", value, "must be a finite number (m)")
 
 
 def _target_index(where: str, text: str, xy: tuple[float, float], targets: np.ndarray | None) -> int:
@@ -172,6 +182,7 @@ def read_xy(path: str | Path, targets: np.ndarray | None = None) -> XYPlan:
             xy = (float(m.group(1)), float(m.group(2)))
         except ValueError:
             raise ConfigError(where, line, "x and y must be numbers") from None
+        _check_finite(where, xy, (1, 2))
         route, start = blocks[current]
         label = m.group(3)
         if label == "(Start)":
@@ -188,7 +199,9 @@ def read_xy(path: str | Path, targets: np.ndarray | None = None) -> XYPlan:
             raise ConfigError(where, label, "label must be (Start), m_litterN, REUSE-k or (End)")
     if not blocks or sorted(blocks) != list(range(len(blocks))):
         raise ConfigError(str(path), sorted(b + 1 for b in blocks), "must hold robots m_4wrobot1 … m_4wrobotN")
-    for r, (route, _) in blocks.items():
+    for r, (route, start) in blocks.items():
+        if start is None:  # a block with its header only: the file ends (or was cut) there
+            raise ConfigError(str(path), f"m_4wrobot{r + 1}", "has no '(Start)' line (is the file cut short?)")
         if route and route[-1] != NEST:
             raise ConfigError(str(path), f"m_4wrobot{r + 1}", "every route must end with '0 0 # (End)'")
     order = range(len(blocks))
