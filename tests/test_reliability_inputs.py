@@ -348,3 +348,13 @@ def test_fuzz_presets(tmp_path_factory):
             assert 0 <= p.p_s2s <= 1 and 0 <= p.p_u2s <= 1 and math.isfinite(p.fps) and p.fps > 0
 
     check()
+
+
+def test_sweep_refuses_a_grid_of_too_many_runs_before_enumerating_it(tmp_path):
+    from swarmforage import sweep
+    from swarmforage.batch import MAX_SWEEP_RUNS
+
+    with pytest.raises(ConfigError, match=f"over the limit of {MAX_SWEEP_RUNS:,} runs"):
+        sweep(SimConfig(), {"algorithm": ["rw", "n0q1"], "swarm.n_robots": list(range(1, 101))}, reps=10**6,
+              store=tmp_path / "s.sqlite", progress=False)
+    assert not (tmp_path / "s.sqlite").exists()

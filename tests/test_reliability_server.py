@@ -378,3 +378,24 @@ def test_fuzz_the_url_space(hostile_served):
         check()
     finally:
         client.close()
+
+
+def test_an_oversized_request_is_refused_not_served(hostile_served):
+    """A 200 KB request line or header block (sent raw: httpx will not) is refused by the server's HTTP
+    parser (h11: 64 KiB), never read into memory whole, and the server goes on."""
+    import socket
+
+    host, port = hostile_served.url.removeprefix("http://").split(":")
+    for request in (b"GET /runs?experiment=" + b"x" * 200_000 + b" HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n",
+                    b"GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Big: " + b"y" * 200_000 + b"\r\n\r\n"):
+        with socket.create_connection((host, int(port)), timeout=30) as sock:
+            try:
+                sock.sendall(request)
+            except (BrokenPipeError, ConnectionResetError):
+                pass  # the server may close the connection before it has read it all
+            try:
+                status = sock.recv(64).split(b" ")[1]
+            except (ConnectionResetError, IndexError):
+                status = b"closed"
+        assert status in (b"400", b"413", b"414", b"431", b"closed"), status
+    assert httpx.get(hostile_served.url + "/", timeout=30).status_code == 200

@@ -119,6 +119,24 @@ def _caller_hidden_from_spawn() -> Iterator[None]:
             setattr(main, k, v)
 
 
+#: Most runs one :func:`sweep` may plan (points × reps): its runs are enumerated in memory before the
+#: first starts (the whole study is 211,680 runs).
+MAX_SWEEP_RUNS = 10_000_000
+
+
+def _check_grid_size(axes: Mapping[str, Any], reps: Any) -> None:
+    """Refuse, before anything is enumerated, a grid whose runs (product of the axis lengths × ``reps``)
+    exceed :data:`MAX_SWEEP_RUNS`; an axis must be a list of values."""
+    points = 1
+    for name, values in axes.items():
+        if isinstance(values, (str, bytes, Mapping)) or not hasattr(values, "__len__"):
+            raise ConfigError(f"axes.{name}", values, "must be a list of values")
+        points *= len(values)
+    if isinstance(reps, int) and not isinstance(reps, bool) and points * reps > MAX_SWEEP_RUNS:
+        raise ConfigError("reps", reps, f"× {points:,} grid points = {points * reps:,} runs, over the limit of "
+                                        f"{MAX_SWEEP_RUNS:,} runs in one sweep")
+
+
 def sweep(base: SimConfig, axes: Mapping[str, list], reps: int = 3, *, workers: int | None = None,
           store: str | Path | None = None, executor: str = "local", scheduler: str | None = None,
           name: str = "sweep", max_time: float | None = None, progress: bool = True, collect=None,
@@ -160,6 +178,7 @@ def sweep(base: SimConfig, axes: Mapping[str, list], reps: int = 3, *, workers: 
     from .plugins import named_by
 
     collect = as_collect(collect)
+    _check_grid_size(axes, reps)
     metric_names = list(METRICS) if metrics is None else [metrics] if isinstance(metrics, str) else list(metrics)
     functions = [(m, get_metric(m)) for m in metric_names]
     experiment = user_experiment({"experiment": {"name": name, "reps": reps}, "base": base.to_dict(),
