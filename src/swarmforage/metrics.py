@@ -118,4 +118,3 @@ def _shown(value: Any) -> str:
     if isinstance(value, int) and len(text) > 40:
         text = f"{text[:12]}… ({len(text)} digits)"
     return f"{type(value).__name__} {text[:40]}"
-    return out

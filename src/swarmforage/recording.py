@@ -307,7 +307,8 @@ def load(path: str | os.PathLike) -> Recording:
         if not isinstance(npz, np.lib.npyio.NpzFile):  # a .npy file holds one bare array
             raise ConfigError("recording file", src, not_npz + " (it holds a single .npy array)")
         with npz:
-            unpacked = sum(info.file_size for info in npz.zip.infolist())
+            infos = npz.zip.infolist() if npz.zip is not None else []
+            unpacked = sum(int(info.file_size) for info in infos)
             if unpacked > MAX_RECORDING_BYTES:  # checked before any array is inflated (a zip bomb stays packed)
                 raise ConfigError("recording file", src, f"unpacks to {unpacked:,} bytes, over the limit of "
                                                          f"{MAX_RECORDING_BYTES:,} (record less often: --record-every)")

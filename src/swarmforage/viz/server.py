@@ -717,7 +717,7 @@ def bind_socket(host: str = "127.0.0.1", port: int = 8000) -> socket.socket:
 
 
 #: Seconds the server waits, once told to stop, for requests still being answered.
-SHUTDOWN_GRACE_S = 3.0
+SHUTDOWN_GRACE_S = 3
 
 
 def _uvicorn_server(app: Starlette):
