@@ -358,3 +358,16 @@ def test_sweep_refuses_a_grid_of_too_many_runs_before_enumerating_it(tmp_path):
         sweep(SimConfig(), {"algorithm": ["rw", "n0q1"], "swarm.n_robots": list(range(1, 101))}, reps=10**6,
               store=tmp_path / "s.sqlite", progress=False)
     assert not (tmp_path / "s.sqlite").exists()
+
+
+@pytest.mark.parametrize("args", [["plan", "--iterations", "5", "--no-cache", "--out", "out.x"],
+                                  ["vision", "table", "--objects", "10", "--steps", "10", "--plot", "out.x"],
+                                  ["run", "--max-time", "1", "--record", "out.x"],
+                                  ["export", "--store", "none.sqlite", "--out", "out.x"]])
+def test_writing_onto_a_folder_is_a_bad_argument_exit_2(tmp_path, args):
+    (tmp_path / "out.x").mkdir()
+    (tmp_path / "out.x" / "keep").write_text("kept")
+    before = snapshot(tmp_path)
+    proc = run_cli(args, tmp_path)
+    assert_failed_cleanly(proc, 2, must_say="out.x", max_lines=1)
+    assert_unchanged(before, tmp_path)

@@ -108,6 +108,14 @@ def _parse_grid(text: str) -> tuple[float, ...]:
     return values
 
 
+def _check_plot_path(path: str | None) -> None:
+    """Refuse (exit 2) a ``--plot`` path that is a folder or in a missing or read-only folder, before any work."""
+    if path is not None:
+        from ..recording import check_writable
+
+        check_writable(Path(path), "--plot")
+
+
 def _save(ax_or_fig, path: str) -> None:
     """Write the figure atomically: a failed write leaves an older file at ``path`` untouched."""
     from ..atomic import atomic_path
@@ -130,6 +138,7 @@ def _vision_table(args: argparse.Namespace) -> int:
     from ..models.vision_table import GRID, mc_table, plot_table
 
     grid = _parse_grid(args.grid) if args.grid else GRID
+    _check_plot_path(args.plot)
     table = mc_table(grid, objects=args.objects, steps=args.steps, seed=args.seed)
     if args.plot:
         _save(plot_table(table), args.plot)
@@ -185,6 +194,7 @@ def _vision_oned(args: argparse.Namespace) -> int:
 
     if args.seed < 0:
         raise UsageError(f"--seed {args.seed}: must be >= 0")
+    _check_plot_path(args.plot)
     rows = run_grid(seconds=args.seconds, seed=args.seed, rule=args.rule)
     if args.plot:
         try:
@@ -206,6 +216,7 @@ def _comm_fit(args: argparse.Namespace) -> int:
     from .common import refuse_overwriting_inputs
 
     refuse_overwriting_inputs({"--plot": args.plot}, {"FILE": args.file})
+    _check_plot_path(args.plot)
 
     distance, intensity = load_sound_samples(args.file)
     fit = fit_sound_model(distance, intensity, ae=args.fix_ae, bin_width=args.bin_width)

@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 from ..config import ConfigError, ControllerConfig, RouteConfig, RunLimits, SimConfig, SwarmConfig
 from . import UsageError
@@ -76,6 +77,10 @@ def _plan(args: argparse.Namespace) -> int:
 
     refuse_overwriting_inputs({"--out": args.out}, {"--layout": args.layout, "--starts": args.starts,
                                                      "--evaluate": args.evaluate})
+    if args.out:  # a folder (or a missing one) is a bad argument, refused before the search: exit 2
+        from ..recording import check_writable
+
+        check_writable(Path(args.out), "--out")
     problem, out = _evaluate(args) if args.evaluate else _search(args)
     out.update({"world": args.world, "n_robots": problem.n_robots, "k": problem.k, "capacity": problem.capacity,
                 "speed": problem.speed, "service": problem.service})
