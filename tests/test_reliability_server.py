@@ -399,3 +399,33 @@ def test_an_oversized_request_is_refused_not_served(hostile_served):
                 status = b"closed"
         assert status in (b"400", b"413", b"414", b"431", b"closed"), status
     assert httpx.get(hostile_served.url + "/", timeout=30).status_code == 200
+
+
+def test_a_schema_1_ledger_is_escaped_too_and_refused_with_text_in_rep(ledger, tmp_path):  # noqa: F811
+    """Schema 1 keeps every run key as text: a stored key or label with markup is shown as text; text in
+    its INTEGER ``rep`` column is refused by the integrity check (one line, at start)."""
+    from swarmforage.store import open_store
+
+    from . import ledger_v1
+
+    with open_store(ledger, readonly=True) as src:
+        rows = list(src.rows())
+    path = tmp_path / "v1.sqlite"
+    with ledger_v1.open_store(path) as v1:
+        runs = []
+        for i, row in enumerate(rows):
+            row = dict(row)
+            if i == 0:
+                row["run_key"] = PAYLOADS[1]
+            row["labels_json"] = json.dumps({**json.loads(row["labels_json"]), "world": PAYLOADS[0]})
+            runs.append(ledger_v1.NewRun(**{k: row[k] for k in ledger_v1.NewRun.__dataclass_fields__}))
+        v1.add(runs)
+    with serve_in_thread(path, port=0) as running:
+        page = httpx.get(running.url + "/runs", params={"experiment": "viewer-check"}, timeout=60)
+        assert page.status_code == 200
+        _assert_no_raw_payload(page.text)
+        assert "<script" not in page.text
+    alter_ledger(path, "UPDATE runs SET rep = 'one' WHERE rowid = 2;")
+    with pytest.raises(ConfigError, match="rep is not an integer") as info:
+        create_app(path)
+    assert "\n" not in str(info.value)
