@@ -337,8 +337,13 @@ def _problems(con: sqlite3.Connection, version: int, full: bool = False, limit: 
                 out.append(f"table {name} lacks column(s) {', '.join(missing)}")
     if out:
         return out
-    for what, bad in (_RUN_RULES_V1 if version == 1 else _RUN_RULES_V2):
-        n, first = con.execute(f"SELECT COUNT(*), MIN(rowid) FROM runs WHERE {bad}").fetchone()
+    rules = _RUN_RULES_V1 if version == 1 else _RUN_RULES_V2
+    # one pass over the runs for every rule: per rule, how many rows break it and the first of them
+    parts = ", ".join(f"SUM(CASE WHEN {bad} THEN 1 ELSE 0 END), MIN(CASE WHEN {bad} THEN rowid END)"
+                      for _, bad in rules)
+    counts = con.execute(f"SELECT {parts} FROM runs").fetchone()
+    for k, (what, _) in enumerate(rules):
+        n, first = counts[2 * k], counts[2 * k + 1]
         if n:
             out.append(f"{n} run(s) where {what} (first: runs row {first})")
     if version != 1:
@@ -1135,6 +1140,7 @@ def _intact_runs(con: sqlite3.Connection, path: Path, version: int, problems: li
     configs = {k: c for k, c in _rows_one_by_one(con, "configs", "config_key, config_json")}
     layouts = {k: t for k, t in _rows_one_by_one(con, "layouts", "layout, layout_json")}
     keys: dict[str, _Keys] = {}
+    parsed: dict[int, tuple[dict, dict]] = {}  # per grid point: its labels and configuration, parsed once
     for row in _rows_one_by_one(con, "runs", "rowid, run_key, point, rep, seed, t_90, t_end, censored, code_version, "
                                              "finished_at, layout, result"):
         rowid, stored, point, rep, seed, t90, tend, cens, version_text, fin, layout, blob = row
@@ -1145,9 +1151,12 @@ def _intact_runs(con: sqlite3.Connection, path: Path, version: int, problems: li
             if ck not in configs:
                 raise KeyError(f"configuration {ck} does not read")
             cj = configs[ck]
-            labels_obj, config_obj = json.loads(labels), json.loads(cj)
-            if not isinstance(labels_obj, dict) or not isinstance(config_obj, dict):
-                raise ValueError("labels or configuration not a JSON object")
+            if point not in parsed:
+                labels_obj, config_obj = json.loads(labels), json.loads(cj)
+                if not isinstance(labels_obj, dict) or not isinstance(config_obj, dict):
+                    raise ValueError("labels or configuration not a JSON object")
+                parsed[point] = (labels_obj, config_obj)
+            labels_obj, config_obj = parsed[point]
             if isinstance(rep, bool) or not isinstance(rep, int) or not isinstance(seed, int):
                 raise TypeError(f"rep {rep!r} or seed {seed!r} is not an integer")
             if cj not in keys:
