@@ -13,7 +13,8 @@ from .simulation import Simulation, simulate
 from .version import __version__
 
 __all__ = ["SimConfig", "ConfigError", "RunResult", "simulate", "Simulation", "register_controller",
-           "Controller", "sweep", "register_metric", "register_reporter", "Collect", "__version__"]
+           "Controller", "sweep", "register_metric", "register_reporter", "Collect", "__version__",
+           "tune", "TuneResult", "Categorical", "Integer", "Real"]
 
 
 def __getattr__(name):  # lazy: the viewers import matplotlib, the controllers numba, the batch API pandas
@@ -25,6 +26,10 @@ def __getattr__(name):  # lazy: the viewers import matplotlib, the controllers n
         from .batch import sweep
 
         return sweep
+    if name in ("tune", "TuneResult", "Categorical", "Integer", "Real"):  # docs/design.md
+        from . import design
+
+        return getattr(design, name)
     if name == "register_metric":
         from .metrics import register_metric
 
