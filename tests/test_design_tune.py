@@ -11,7 +11,7 @@ import pytest
 import swarmforage as sf
 from swarmforage.cli import main
 from swarmforage.config import ConfigError
-from swarmforage.design.figures import plot_alive, plot_elites, save_figure
+from swarmforage.design.figures import plot_alive, plot_elites, plot_progress, save_figure
 from swarmforage.design.spec import tune_spec
 from swarmforage.executors import InlineExecutor
 from swarmforage.store import open_store
@@ -189,6 +189,7 @@ def test_the_tune_command_refuses_bad_input_with_exit_code_2(tmp_path, capsys):
 
 def test_figures_draw_traces_and_validation(tmp_path):
     result = small_tune(tmp_path / "runs.sqlite")
-    p1 = save_figure(plot_alive({"race": result.trace, "again": result.trace}), tmp_path / "alive.png")
+    p1 = save_figure(plot_alive(result.trace), tmp_path / "alive.png")
+    save_figure(plot_progress({"race": result.trace, "again": result.trace}), tmp_path / "progress.png")
     p2 = save_figure(plot_elites(result.validation), tmp_path / "elites.png")
     assert p1.stat().st_size > 5000 and p2.stat().st_size > 5000

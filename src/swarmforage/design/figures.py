@@ -1,4 +1,5 @@
-"""Figures of a tune: candidates alive vs runs spent, and the elites' per-instance normalised scores.
+"""Figures of a tune: candidates alive vs runs spent, the elites' per-instance normalised scores,
+and the leader's score vs runs spent (to compare searches at equal budget).
 
 Both take data (a :class:`~.tuner.TuneResult`'s ``trace`` / ``validation``, or several named
 ones) and an optional ``ax``, and return the matplotlib ``Figure`` (``save_figure`` writes a PNG).
@@ -12,7 +13,7 @@ import numpy as np
 
 from ..experiments.figures import panel_axes, save_figure
 
-__all__ = ["plot_alive", "plot_elites", "save_figure"]
+__all__ = ["plot_alive", "plot_elites", "plot_progress", "save_figure"]
 
 
 def plot_alive(traces: Any | Mapping[str, Any], ax: Any = None):
@@ -67,4 +68,21 @@ def plot_elites(validation: Any, ax: Any = None, reference_line: float | None = 
     axis.set_ylabel("score (metric / reference's)")
     axis.set_title("validation on fresh seeds")
     axis.legend(fontsize=7, ncols=2)
+    return fig
+
+
+def plot_progress(traces: Mapping[str, Any], ax: Any = None):
+    """The leader's mean score (over the blocks it has seen) against the runs spent, one line per search.
+
+    ``traces``: ``{name: trace}`` of :class:`~.tuner.TuneResult` ``trace`` frames (race or TPE).
+    The leader's score is the search's own estimate, on its blocks so far, not a validation.
+    """
+    fig, (axis,) = panel_axes(ax, 1, panel_size=(6.5, 3.6))
+    for name, trace in traces.items():
+        if len(trace):
+            axis.plot(trace["runs"], trace["leader_score"], label=name, linewidth=1.2)
+    axis.set_xlabel("runs spent (reference runs included)")
+    axis.set_ylabel("leader's mean score")
+    axis.set_title("search progress at equal budget")
+    axis.legend()
     return fig

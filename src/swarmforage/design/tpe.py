@@ -113,7 +113,7 @@ def tpe_search(objective: Any, dims: Mapping[str, Dimension], budget: int, seed:
                       "leader": min(complete)[1] if complete else cid, "leader_score": best_score})
         if progress:
             progress({"runs": spent(), "budget": budget, "alive": len(complete), "best_score": best_score,
-                      "iteration": trial.number})
+                      "iteration": trial.number, "note": f"trial {trial.number + 1}, {len(complete)} complete"})
     if not complete and not partial:
         raise ConfigError("budget", budget, "is too small to evaluate one candidate on one block")
     # complete trials by value; with none (a tiny budget), the trials that got furthest, by mean

@@ -146,8 +146,8 @@ class _Bar:
             from ..progress import advance
 
             best = p["best_score"]
-            advance(self.bar, p["runs"], f"iteration {p['iteration']}, {p['alive']} alive, best {best:.4g}"
-                    if best == best else f"{p['alive']} alive")
+            stage = p.get("note") or f"iteration {p['iteration']}, {p['alive']} alive"
+            advance(self.bar, p["runs"], f"{stage}, best {best:.4g}" if best == best else stage)
 
     def close(self) -> None:
         if self.bar is not None:
