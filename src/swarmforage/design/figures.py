@@ -34,7 +34,10 @@ def plot_alive(traces: Any | Mapping[str, Any], ax: Any = None):
                 axis.axvline(runs, color="0.7", linestyle=":", linewidth=0.8)
     axis.set_xlabel("runs spent (reference runs included)")
     axis.set_ylabel("candidates alive")
-    axis.set_yscale("log")
+    from matplotlib.ticker import MaxNLocator
+
+    axis.yaxis.set_major_locator(MaxNLocator(integer=True))
+    axis.set_ylim(bottom=0)
     axis.set_title("racing: candidates alive vs runs spent")
     if len(named) > 1:
         axis.legend()
