@@ -51,7 +51,7 @@ def plot_elites(validation: Any, ax: Any = None, reference_line: float | None = 
     instance, plus ``instance == "all"``). Scores are normalised by the reference (1 = as good
     as it) unless the tune ran on raw values.
     """
-    fig, (axis,) = panel_axes(ax, 1, panel_size=(max(6.0, 1.2 * validation["name"].nunique() + 3), 4.0))
+    fig, (axis,) = panel_axes(ax, 1, panel_size=(max(7.0, 1.3 * validation["name"].nunique() + 4), 4.5))
     names = list(dict.fromkeys(validation["name"]))
     overall = validation[validation["instance"] == "all"].set_index("name")
     per = validation[validation["instance"] != "all"]
@@ -70,7 +70,7 @@ def plot_elites(validation: Any, ax: Any = None, reference_line: float | None = 
     axis.set_xticks(x, names, rotation=20, ha="right", fontsize=8)
     axis.set_ylabel("score (metric / reference's)")
     axis.set_title("validation on fresh seeds")
-    axis.legend(fontsize=7, ncols=2)
+    axis.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return fig
 
 

@@ -128,7 +128,10 @@ def validated_scores(frame: Any, names: Sequence[str], instances: Sequence[Mappi
 
 
 def _label(candidate: Mapping[str, Any]) -> str:
-    return ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in candidate.items())
+    """``a_m=4, a_d=100`` (section names left out where the field names alone are unique)."""
+    short = [k.rpartition(".")[2] for k in candidate]
+    names = short if len(set(short)) == len(short) else list(candidate)
+    return ", ".join(f"{n}={v:.4g}" if isinstance(v, float) else f"{n}={v}" for n, v in zip(names, candidate.values()))
 
 
 class _Bar:
