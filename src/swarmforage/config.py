@@ -58,6 +58,7 @@ from typing import Any
 import tomli_w
 
 from .core.errors import ConfigError
+from .mlp_config import MLPConfig
 
 __all__ = [
     "ConfigError",
@@ -465,8 +466,10 @@ class RouteConfig(CommittedMotionConfig):
     plan_seed: int = 0
 
 
-#: The built-in controllers' config classes, by kind.
-BUILTIN_CONTROLLER_CONFIGS: dict[str, type] = {"repatt": RepAttConfig, "rw": RandomWalkConfig, "alns": RouteConfig}
+#: The built-in controllers' config classes, by kind (``mlp``, added later, has its own fields only:
+#: :mod:`swarmforage.mlp_config`; :data:`CONTROLLERS` stays the three with the legacy rule).
+BUILTIN_CONTROLLER_CONFIGS: dict[str, type] = {"repatt": RepAttConfig, "rw": RandomWalkConfig, "alns": RouteConfig,
+                                               "mlp": MLPConfig}
 
 
 def ControllerConfig(kind: str = "repatt", **values: Any):  # noqa: N802 - the pre-redesign constructor's name

@@ -2,7 +2,7 @@
 
 Each controller is one module with a :data:`CONTROLLER` record
 (:class:`~swarmforage.controllers.base.Controller`): ``repatt`` (:mod:`.repatt`), ``rw``
-(:mod:`.random_walk`) and ``alns`` route following (:mod:`.route`). A user's controller is
+(:mod:`.random_walk`), ``alns`` route following (:mod:`.route`) and the neural network ``mlp`` (:mod:`.mlp`). A user's controller is
 registered the same way (:func:`register_controller`), from Python or from a file
 (:func:`load_controller`, ``--controller path/to/file.py:NAME`` on the command line); its
 source is remembered in ``$SWARMFORAGE_CONTROLLERS`` so that worker processes started later
@@ -16,7 +16,7 @@ import sys
 
 from ..config import ConfigError, controller_config_class, register_controller_config
 from ..core.imports import load_spec, loaded_file
-from . import random_walk, repatt, route
+from . import mlp, random_walk, repatt, route
 from .base import Controller
 
 __all__ = ["Controller", "CONTROLLERS", "BUILT_IN", "register_controller", "get_controller", "load_controller",
@@ -27,7 +27,8 @@ ENV = "SWARMFORAGE_CONTROLLERS"
 _SEP = ";"
 _LOADED: set[str] = set()  # sources loaded in this process
 
-CONTROLLERS: dict[str, Controller] = {c.name: c for c in (repatt.CONTROLLER, random_walk.CONTROLLER, route.CONTROLLER)}
+CONTROLLERS: dict[str, Controller] = {c.name: c for c in (repatt.CONTROLLER, random_walk.CONTROLLER, route.CONTROLLER,
+                                                          mlp.CONTROLLER)}
 #: The built-in controllers' names (a registered controller may not take one).
 BUILT_IN: tuple[str, ...] = tuple(CONTROLLERS)
 

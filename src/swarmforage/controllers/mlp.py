@@ -1,0 +1,195 @@
+"""The ``mlp`` controller: every robot runs the same small neural network, inside the compiled kernel.
+
+The network, its inputs and outputs are defined in :mod:`swarmforage.mlp_config` (numba-free:
+the config section :class:`~swarmforage.mlp_config.MLPConfig`); this module evaluates it:
+
+    x = inputs(i)                     (N_INPUTS numbers, mlp_config's table)
+    h = tanh(W_h · [x; 1])            (``hidden`` units)
+    o = W_o · [h; 1]                  (N_OUTPUTS)
+
+and maps the outputs to a decision. Motion ``m = argmax(o[0:4])`` (the first on ties):
+
+``acquire`` (0)  head for the nearest seen target and pick it in reach (``ACQUIRE``); a robot
+                 that sees none or is full drives instead (``drive``);
+``nest`` (1)     head for the nest (``HOME``); within the home radius: deliver what it
+                 carries, turn 180° and search again (as Algorithm 1's homing ends);
+``drive`` (2)    one step straight ahead on its heading (``SEARCH``);
+``turn`` (3)     turn by θ = π·tanh(o[4]) rad (``SEARCH``): a turn above the turn threshold
+                 is committed in place, a smaller one changes the heading at once and the
+                 robot drives on (as a tumble does).
+
+Signal ``argmax(o[5:8])`` (0 silent, 1 repulsion, 2 attraction) is kept per robot and
+broadcast from the *next* step's hearing phase on, until the robot decides again (the
+environments' timing, docs/envs.md); a parked robot is silent.
+
+No allocation in :func:`decide`: the inputs, hidden activations and outputs of each robot
+live in its preallocated rows of the state ``cs`` (:class:`MLPState`), where tests read them.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from ..core import rng
+from ..core.jit import kernel_jit
+from ..engine.motion import wrap
+from ..mlp_config import ANGLE_OUT, N_INPUTS, N_OUTPUTS, RARE_SCALE, SIGNAL_OUT, MLPConfig
+from ..modes import ACQUIRE, AVOID, DRIVE, GOAL_NEST, HOLD, HOME, PARKED, SEARCH, SILENT
+from .base import Controller, at_home, commit_turn, deliver, nearest_seen
+
+__all__ = ["CONTROLLER", "MLPParams", "MLPState", "params", "state", "decide", "broadcast", "inputs", "forward"]
+
+ACQUIRE_OUT, NEST_OUT, DRIVE_OUT, TURN_OUT = 0, 1, 2, 3
+
+
+class MLPParams(NamedTuple):
+    w_h: np.ndarray  # (hidden, N_INPUTS + 1) hidden weights, bias last
+    w_o: np.ndarray  # (N_OUTPUTS, hidden + 1) output weights, bias last
+    inv_di: float  # 1 / di_scale
+    inv_range: float  # 1/m, 1 / vision range
+    inv_half: float  # 1/m, 2 / arena side
+
+
+class MLPState(NamedTuple):
+    x: np.ndarray  # (n, N_INPUTS) the inputs of each robot's last decision
+    h: np.ndarray  # (n, hidden) its hidden activations
+    o: np.ndarray  # (n, N_OUTPUTS) its outputs
+    choice: np.ndarray  # (n,) int64 motion chosen at its last decision (-1: none yet)
+    signal: np.ndarray  # (n,) int64 signal it broadcasts (modes.SILENT, REPULSION, ATTRACTION)
+    avoided: np.ndarray  # (n,) int64 its steps in AVOID (Tallies.tis) at its last decision
+
+
+def params(config, prepared=None) -> MLPParams:
+    c = config.controller
+    rows = np.array([r for r in c.weights[:c.hidden]], dtype=np.float64).reshape(c.hidden, N_INPUTS + 1)
+    out = np.array([r for r in c.weights[c.hidden:]], dtype=np.float64).reshape(N_OUTPUTS, c.hidden + 1)
+    return MLPParams(w_h=rows, w_o=out, inv_di=1.0 / c.di_scale, inv_range=1.0 / config.vision.range_m,
+                     inv_half=2.0 / config.world.arena_side)
+
+
+def state(config, cp, n: int, T: int) -> MLPState:
+    hidden = cp.w_h.shape[0]
+    return MLPState(x=np.zeros((n, N_INPUTS)), h=np.zeros((n, hidden)), o=np.zeros((n, N_OUTPUTS)),
+                    choice=np.full(n, -1, dtype=np.int64), signal=np.zeros(n, dtype=np.int64),
+                    avoided=np.zeros(n, dtype=np.int64))
+
+
+@kernel_jit(inline="always")
+def inputs(i, k_step, st, pr, cs, cp):
+    """Write robot ``i``'s network inputs into ``cs.x[i]`` (the table of :mod:`swarmforage.mlp_config`)."""
+    x = cs.x
+    sw = st.swarm
+    se = st.senses
+    px = sw.xy[0, i]
+    py = sw.xy[1, i]
+    h = sw.heading[i]
+    x[i, 0] = math.tanh(se.dI[0, i] * cp.inv_di)
+    x[i, 1] = math.tanh(se.dI[1, i] * cp.inv_di)
+    x[i, 2] = 1.0 if se.cnt[0, i] > 0 else 0.0
+    x[i, 3] = 1.0 if se.cnt[1, i] > 0 else 0.0
+    f = se.seen_cnt[i]
+    x[i, 4] = f / (1.0 + f)
+    t = nearest_seen(i, st, pr)
+    if t >= 0:
+        dx = pr.world.targets[t, 0] - px
+        dy = pr.world.targets[t, 1] - py
+        b = wrap(math.atan2(dy, dx) - h)
+        x[i, 5] = math.sqrt(dx * dx + dy * dy) * cp.inv_range
+        x[i, 6] = math.sin(b)
+        x[i, 7] = math.cos(b)
+    else:
+        x[i, 5] = 0.0
+        x[i, 6] = 0.0
+        x[i, 7] = 0.0
+    x[i, 8] = sw.carried[i] / pr.world.capacity
+    avoided = st.tallies.tis[i, AVOID]
+    x[i, 9] = 1.0 if avoided != cs.avoided[i] else 0.0
+    cs.avoided[i] = avoided
+    x[i, 10] = math.sqrt(px * px + py * py) * cp.inv_half
+    b = wrap(math.atan2(-py, -px) - h)
+    x[i, 11] = math.sin(b)
+    x[i, 12] = math.cos(b)
+    kr = rng.robot_key(k_step, i)
+    x[i, 13] = -math.log(1.0 - rng.uniform(kr, rng.TUMBLE, 0)) / RARE_SCALE
+    x[i, 14] = rng.normal(kr, rng.TUMBLE, 1)
+    return t
+
+
+@kernel_jit(inline="always")
+def forward(i, cs, cp):
+    """``cs.o[i] = W_o·[tanh(W_h·[cs.x[i]; 1]); 1]``, the hidden activations kept in ``cs.h[i]``."""
+    x = cs.x
+    hid = cs.h
+    o = cs.o
+    w_h = cp.w_h
+    w_o = cp.w_o
+    n_hidden = w_h.shape[0]
+    for j in range(n_hidden):
+        a = w_h[j, N_INPUTS]
+        for q in range(N_INPUTS):
+            a += w_h[j, q] * x[i, q]
+        hid[i, j] = math.tanh(a)
+    for m in range(N_OUTPUTS):
+        a = w_o[m, n_hidden]
+        for j in range(n_hidden):
+            a += w_o[m, j] * hid[i, j]
+        o[i, m] = a
+
+
+@kernel_jit(inline="always")
+def decide(i, k_step, st, pr, cs, cp):
+    """Evaluate the network for robot ``i`` and act on its motion choice; keep its signal (module docstring)."""
+    t = inputs(i, k_step, st, pr, cs, cp)
+    forward(i, cs, cp)
+    o = cs.o
+    m = 0
+    for q in range(1, 4):
+        if o[i, q] > o[i, m]:
+            m = q
+    s = 0
+    for q in range(1, 3):
+        if o[i, SIGNAL_OUT + q] > o[i, SIGNAL_OUT + s]:
+            s = q
+    cs.choice[i] = m
+    cs.signal[i] = s
+    sw = st.swarm
+    if m == ACQUIRE_OUT and t >= 0 and sw.carried[i] < pr.world.capacity:
+        sw.mode[i] = ACQUIRE
+        return t
+    if m == NEST_OUT:
+        if at_home(i, st, pr):
+            deliver(i, st)
+            sw.mode[i] = SEARCH
+            sw.aiming[i] = False
+            commit_turn(i, math.pi, st, pr)
+            return HOLD
+        sw.mode[i] = HOME
+        return GOAL_NEST
+    sw.mode[i] = SEARCH
+    sw.aiming[i] = False
+    if m == TURN_OUT:
+        delta = math.pi * math.tanh(o[i, ANGLE_OUT])
+        if abs(delta) > pr.world.turn_threshold:
+            commit_turn(i, delta, st, pr)
+            return HOLD
+        sw.heading[i] = wrap(sw.heading[i] + delta)
+    return DRIVE
+
+
+@kernel_jit(inline="always")
+def broadcast(i, st, pr, cs, cp):
+    """The signal robot ``i`` chose at its last decision (silent when parked)."""
+    if st.swarm.mode[i] == PARKED:
+        return SILENT
+    return cs.signal[i]
+
+
+def label(config) -> str:
+    return f"mlp h{config.controller.hidden}"
+
+
+CONTROLLER = Controller(name="mlp", config=MLPConfig, params=params, state=state, decide=decide,
+                        broadcast=broadcast, uses_sound=True, label=label)
