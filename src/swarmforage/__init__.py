@@ -13,7 +13,7 @@ from .simulation import Simulation, simulate
 from .version import __version__
 
 __all__ = ["SimConfig", "ConfigError", "RunResult", "simulate", "Simulation", "register_controller",
-           "Controller", "sweep", "register_metric", "register_reporter", "Collect", "__version__"]
+           "Controller", "sweep", "register_metric", "register_reporter", "Collect", "evolve", "__version__"]
 
 
 def __getattr__(name):  # lazy: the viewers import matplotlib, the controllers numba, the batch API pandas
@@ -37,4 +37,8 @@ def __getattr__(name):  # lazy: the viewers import matplotlib, the controllers n
         from . import controllers
 
         return getattr(controllers, name)
+    if name == "evolve":
+        from .design.evolve import evolve
+
+        return evolve
     raise AttributeError(name)

@@ -38,6 +38,7 @@ COMMAND_MODULES = (
     "modelling",  # vision table|fit, comm fit
     "plan",  # plan
     "viz",  # animate, show-world
+    "evolve",  # evolve
 )
 
 #: Exit code after SIGTERM (128 + 15), as shells report a process it ended.
