@@ -83,9 +83,16 @@ def inputs(i, k_step, st, pr, cs, cp):
     x = cs.x
     sw = st.swarm
     se = st.senses
+    wk = st.work
     px = sw.xy[0, i]
     py = sw.xy[1, i]
     h = sw.heading[i]
+    if wk.trig_h[i] == h:  # the engine's cache of the heading's cos/sin (kept while a robot drives straight)
+        c = wk.cos_h[i]
+        s = wk.sin_h[i]
+    else:
+        c = math.cos(h)
+        s = math.sin(h)
     x[i, 0] = math.tanh(se.dI[0, i] * cp.inv_di)
     x[i, 1] = math.tanh(se.dI[1, i] * cp.inv_di)
     x[i, 2] = 1.0 if se.cnt[0, i] > 0 else 0.0
@@ -93,25 +100,30 @@ def inputs(i, k_step, st, pr, cs, cp):
     f = se.seen_cnt[i]
     x[i, 4] = f / (1.0 + f)
     t = nearest_seen(i, st, pr)
+    x[i, 5] = 0.0
+    x[i, 6] = 0.0
+    x[i, 7] = 0.0
     if t >= 0:
+        # bearing b of (dx, dy) relative to the heading: cos b = (d·u)/|d|, sin b = (u × d)/|d|, u = (cos h, sin h)
         dx = pr.world.targets[t, 0] - px
         dy = pr.world.targets[t, 1] - py
-        b = wrap(math.atan2(dy, dx) - h)
-        x[i, 5] = math.sqrt(dx * dx + dy * dy) * cp.inv_range
-        x[i, 6] = math.sin(b)
-        x[i, 7] = math.cos(b)
-    else:
-        x[i, 5] = 0.0
-        x[i, 6] = 0.0
-        x[i, 7] = 0.0
+        d = math.sqrt(dx * dx + dy * dy)
+        x[i, 5] = d * cp.inv_range
+        if d > 0.0:
+            x[i, 6] = (c * dy - s * dx) / d
+            x[i, 7] = (c * dx + s * dy) / d
     x[i, 8] = sw.carried[i] / pr.world.capacity
     avoided = st.tallies.tis[i, AVOID]
     x[i, 9] = 1.0 if avoided != cs.avoided[i] else 0.0
     cs.avoided[i] = avoided
-    x[i, 10] = math.sqrt(px * px + py * py) * cp.inv_half
-    b = wrap(math.atan2(-py, -px) - h)
-    x[i, 11] = math.sin(b)
-    x[i, 12] = math.cos(b)
+    d = math.sqrt(px * px + py * py)
+    x[i, 10] = d * cp.inv_half
+    if d > 0.0:  # the nest is at (-px, -py) from the robot
+        x[i, 11] = (s * px - c * py) / d
+        x[i, 12] = -(c * px + s * py) / d
+    else:
+        x[i, 11] = 0.0
+        x[i, 12] = 0.0
     kr = rng.robot_key(k_step, i)
     x[i, 13] = -math.log(1.0 - rng.uniform(kr, rng.TUMBLE, 0)) / RARE_SCALE
     x[i, 14] = rng.normal(kr, rng.TUMBLE, 1)

@@ -1,0 +1,167 @@
+"""Neuroevolution: the mlp controller's speed, the evolution's throughput, and an evolved network beside the study's.
+
+    .venv/bin/python benchmarks/bench_evolve.py [--seconds 5] [--generations 12] [--popsize 8] [--reps 2]
+                                                [--validate 10] [--workers N] [--max-time 3000] [--compare]
+                                                [--store evolve-bench.sqlite] [--skip-speed]
+
+1. Speed (one process, warm numba cache): robot-steps/s of complete simulations of the standard
+   scenario (One50m, 36 robots, N100-Q40) under RepAtt and under the mlp controller (the
+   hand-set network, and a random 8-hidden-unit one), interleaved in two rounds, best of two;
+   printed with the ratio to RepAtt's (target >= 0.5).
+2. ``--compare``: CMA-ES and OpenAI-ES on the same budget (same generations × popsize, same
+   instances and seeds), each validated; the validated scores and wall times printed (how
+   the default method was picked, docs/design.md).
+3. An evolution (CMA-ES) on One50m + Uniform50m with N100-Q40's noise and filter, normalised by
+   Random Walk; then the evolved network, RW, RepAtt N0-Q1 and RepAtt N100-Q40 (the study's
+   best gains A4m100d-R1m10d) on the same ``--validate`` fresh seeds per world: mean t_90 with its
+   95 % t-interval per world. Its throughput — robot-steps of all its runs per wall second,
+   and per worker — is printed beside RepAtt's single-process kernel rate.
+
+Prints figures; asserts nothing. The figures are only meaningful on an otherwise idle machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "src"))
+
+WORLDS = ["One50m", "Uniform50m"]
+BASELINES = {"RW": {"controller.kind": "rw"},
+             "RepAtt N0-Q1": {"controller.kind": "repatt", "comm.noise": 0.0, "comm.queue": 1},
+             "RepAtt N100-Q40": {"controller.kind": "repatt", "comm.noise": 1.0, "comm.queue": 40}}
+
+
+def rate(config, seconds: float) -> float:
+    """Robot-steps per second of complete simulations of ``config`` (seeds 0, 1, …) for ``seconds``."""
+    from swarmforage import simulate
+
+    simulate(config.replace(run={"max_time": 1.0}), 0)  # compiled (or loaded) first
+    steps, seed, t0 = 0, 0, time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        r = simulate(config, seed)
+        steps += r.steps * config.swarm.n_robots
+        seed += 1
+    return steps / (time.perf_counter() - t0)
+
+
+def speed(seconds: float, max_time: float) -> float:
+    from swarmforage import SimConfig
+    from swarmforage.mlp_config import n_weights, unflatten
+
+    g = np.random.default_rng(0)
+    run = {"max_time": max_time}
+    configs = {
+        "repatt N100-Q40": SimConfig.from_dict({"run": run}),
+        "mlp hand-set (h4)": SimConfig.from_dict({"controller": {"kind": "mlp"}, "run": run}),
+        "mlp random (h8)": SimConfig.from_dict({"controller": {"kind": "mlp", "hidden": 8, "weights": [
+            list(r) for r in unflatten(g.normal(0, 1, n_weights(8)), 8)]}, "run": run}),
+    }
+    rates: dict[str, list[float]] = {k: [] for k in configs}
+    for _ in range(2):
+        for k, c in configs.items():
+            rates[k].append(rate(c, seconds))
+    base = max(rates["repatt N100-Q40"])
+    for k in configs:
+        best = max(rates[k])
+        print(f"  {k:18s} {best / 1e6:6.2f} M robot-steps/s (best of 2)  {best / base:5.2f} x RepAtt", flush=True)
+    return base
+
+
+def robot_steps(store: Path, experiments: list[str], n_robots: int, dt: float) -> int:
+    from swarmforage.store import open_store
+
+    with open_store(store) as led:
+        return sum(int(round((r.t_end or 0.0) / dt)) * n_robots for e in experiments for r in led.runs(e))
+
+
+def t_interval(x: np.ndarray) -> str:
+    from scipy import stats
+
+    m = float(np.mean(x))
+    if x.size < 2:
+        return f"{m:8.1f}"
+    half = float(stats.t.ppf(0.975, x.size - 1) * np.std(x, ddof=1) / math.sqrt(x.size))
+    return f"{m:8.1f} ± {half:6.1f}"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--seconds", type=float, default=5.0, help="seconds per speed measurement")
+    ap.add_argument("--generations", type=int, default=12)
+    ap.add_argument("--popsize", type=int, default=8)
+    ap.add_argument("--reps", type=int, default=2, help="repetitions per world per generation")
+    ap.add_argument("--validate", type=int, default=10, help="fresh seeds per world for the comparison")
+    ap.add_argument("--workers", type=int, default=None)
+    ap.add_argument("--max-time", type=float, default=3000.0, help="run.max_time of the evolution's runs (s)")
+    ap.add_argument("--store", default=None, help="ledger (default: a new one in the current folder)")
+    ap.add_argument("--compare", action="store_true", help="also compare CMA-ES and OpenAI-ES on the same budget")
+    ap.add_argument("--skip-speed", action="store_true")
+    ap.add_argument("--out", default="evolve-bench", help="folder for best.toml and fitness.png")
+    args = ap.parse_args()
+
+    from swarmforage import SimConfig, evolve
+    from swarmforage.design.evolve import VALIDATION_NAMESPACE
+    from swarmforage.design.objective import Objective
+
+    repatt_rate = math.nan
+    if not args.skip_speed:
+        print("1. kernel speed (One50m, 36 robots, one process)", flush=True)
+        repatt_rate = speed(args.seconds, args.max_time)
+    store = Path(args.store or f"evolve-bench-{os.getpid()}.sqlite")
+    base = SimConfig.from_dict({"controller": {"kind": "mlp"}, "comm": {"noise": 1.0, "queue": 40},
+                                "run": {"max_time": args.max_time}})
+    instances = {"world": WORLDS}
+    common = dict(generations=args.generations, popsize=args.popsize, reps=args.reps, workers=args.workers,
+                  sigma0=0.5, seed=0)
+    if args.compare:
+        print(f"2. CMA-ES vs OpenAI-ES, same budget ({args.generations} generations × {args.popsize}, "
+              f"{args.reps} reps × {len(WORLDS)} worlds), validated on {args.validate} seeds per world", flush=True)
+        for method in ("cma", "openai-es"):
+            r = evolve(base, instances, method=method, store=store.with_suffix(f".{method}.sqlite"),
+                       validate=args.validate, progress=False, **common)
+            last = r.generations.iloc[-1]
+            print(f"  {method:10s} validated score {r.score:.3f} [{r.validation['ci_low'].iloc[-1]:.3f}, "
+                  f"{r.validation['ci_high'].iloc[-1]:.3f}]  last population median {last['median']:.3f}  "
+                  f"{r.runs} runs  {r.wall_s:.0f} s", flush=True)
+    print(f"3. evolution (cma) on {' + '.join(WORLDS)}, N100-Q40 noise, normalised by RW", flush=True)
+    t0 = time.perf_counter()
+    result = evolve(base, instances, method="cma", store=store, validate=args.validate, **common)
+    wall = time.perf_counter() - t0
+    paths = result.save(args.out)
+    steps = robot_steps(store, ["evolve", "evolve-validate"], base.swarm.n_robots, base.run.dt)
+    workers = args.workers or os.cpu_count() or 1
+    print(f"  {result.runs} runs, {wall:.0f} s wall; best network {paths['best.toml']}, figure {paths['fitness.png']}")
+    print(f"  evolution throughput {steps / wall / 1e6:.2f} M robot-steps/s over {workers} workers "
+          f"({steps / wall / workers / 1e6:.2f} M per worker)"
+          + (f" = {steps / wall / workers / repatt_rate:.2f} x RepAtt's kernel rate per core"
+             if math.isfinite(repatt_rate) else ""), flush=True)
+    # the baselines on the validation's seeds (same namespace, so the same seeds per world)
+    with Objective(result.best_config, instances, reference=None, store=store, workers=args.workers,
+                   namespace=VALIDATION_NAMESPACE) as obj:
+        cands = [{"controller.weights": result.best["controller.weights"]}, *BASELINES.values()]
+        df = obj.evaluate(cands, range(len(WORLDS)), range(args.validate))
+    names = ["mlp evolved", *BASELINES]
+    print(f"  validated t_90 (s), mean ± 95 % t-interval over {args.validate} seeds per world "
+          f"(censored runs at {args.max_time:g} s):")
+    print("  " + " " * 17 + "".join(f"{w:>22s}" for w in WORLDS))
+    for c, name in enumerate(names):
+        cells = []
+        for i in range(len(WORLDS)):
+            part = df[(df.candidate == c) & (df.instance == i)]
+            cens = int(part["censored"].sum())
+            cells.append(f"{t_interval(part['value'].to_numpy())}{'*' * (cens > 0):1s}")
+        print(f"  {name:17s}" + "".join(f"{x:>22s}" for x in cells), flush=True)
+    print("  (* some runs censored)")
+
+
+if __name__ == "__main__":
+    main()
