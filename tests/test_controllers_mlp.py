@@ -64,7 +64,7 @@ def numpy_inputs(sim: Simulation, cfg: SimConfig, robots: np.ndarray, avoided: n
         x[r, 11:13] = math.sin(b), math.cos(b)
         draws = RefRng(sim.seed, sim.step_count, int(i))
         x[r, 13] = -math.log(1.0 - draws.uniform(krng.TUMBLE, 0)) / 4.0
-        x[r, 14] = draws.normal(krng.TUMBLE, 1)
+        x[r, 14] = 2.0 * draws.uniform(krng.TUMBLE, 1) - 1.0
     return x
 
 

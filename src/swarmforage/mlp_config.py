@@ -26,11 +26,12 @@ network is asked), squashed to O(1):
 12  ``nest_cos``        cos of the nest's bearing
 13  ``rare``            −ln(1 − u) / 4 with u ~ U[0, 1): P(rare > x) = e^(−4x), so a unit can
                         fire with a small per-step probability (``P_b`` = 0.0025 ⇔ x = 1.5)
-14  ``noise``           z ~ N(0, 1)
+14  ``noise``           v = 2·u′ − 1, uniform in [−1, 1)
 ==  ==================  ===========================================================
 
-``u`` and ``z`` are the run's own draws ``rng.uniform(robot_key, TUMBLE, 0)`` and
-``rng.normal(robot_key, TUMBLE, 1)`` (the ones Random Walk's tumble uses). The outputs
+``u`` and ``u′`` are the run's own draws ``rng.uniform(robot_key, TUMBLE, 0)`` (the one
+Random Walk's tumble decision uses) and ``rng.uniform(robot_key, TUMBLE, 1)`` (uniforms, not
+a normal draw: two fewer transcendental functions per decision). The outputs
 (:data:`OUTPUT_FIELDS`): motion logits ``acquire``, ``nest``, ``drive``, ``turn`` (argmax,
 the first on ties), ``angle`` (a turn of π·tanh(o) rad), signal logits ``silent``,
 ``repulsion``, ``attraction`` (argmax).
@@ -97,9 +98,9 @@ def hand_weights(hidden: int = 4) -> tuple[tuple[float, ...], ...]:
     Hidden unit 0 ≈ "full" (tanh(20·carried/capacity − 19)), 1 ≈ "sees a target"
     (tanh(20·found/(1+found) − 5)), 2 ≈ "rare event" (tanh(20·rare − 29.45); the turn logit
     2·h2 − 1 is > 0 for rare > 1.5, probability e^−6 ≈ 0.0025 per step, Random Walk's
-    ``P_b``), 3 = tanh(z). Motion logits: nest = 4·h0, acquire = 2·h1 − 2·h0, turn = 2·h2 − 1,
+    ``P_b``), 3 = tanh(2·v). Motion logits: nest = 4·h0, acquire = 2·h1 − 2·h0, turn = 2·h2 − 1,
     drive = 0 (so: full → nest; a target seen → acquire; else a rare turn of
-    π·tanh(2·tanh(z)) rad, else drive); signal: silent (its logit 1, the others 0).
+    π·tanh(2·tanh(2·v)) rad, else drive); signal: silent (its logit 1, the others 0).
     """
     if hidden < 4:
         raise ConfigError("controller.hidden", hidden, "the hand-set network needs at least 4 hidden units")
@@ -112,7 +113,7 @@ def hand_weights(hidden: int = 4) -> tuple[tuple[float, ...], ...]:
     out[0][0], out[0][1] = -2.0, 2.0  # acquire
     out[1][0] = 4.0  # nest
     out[3][2], out[3][hidden] = 2.0, -1.0  # turn
-    rows[3][idx["noise"]] = 1.0
+    rows[3][idx["noise"]] = 2.0
     out[ANGLE_OUT][3] = 2.0
     out[SIGNAL_OUT][hidden] = 1.0  # silent
     return tuple(tuple(r) for r in rows + out)

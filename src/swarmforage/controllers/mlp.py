@@ -126,7 +126,7 @@ def inputs(i, k_step, st, pr, cs, cp):
         x[i, 12] = 0.0
     kr = rng.robot_key(k_step, i)
     x[i, 13] = -math.log(1.0 - rng.uniform(kr, rng.TUMBLE, 0)) / RARE_SCALE
-    x[i, 14] = rng.normal(kr, rng.TUMBLE, 1)
+    x[i, 14] = 2.0 * rng.uniform(kr, rng.TUMBLE, 1) - 1.0
     return t
 
 
