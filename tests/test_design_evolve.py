@@ -103,8 +103,11 @@ def test_the_saved_network_replays_its_stored_t90(tmp_path, capsys):
         assert main(["run", "--config", str(paths["best.toml"]), "--world", world, "--seed", str(int(row["seed"])),
                      "--json"]) == 0
         out = json.loads(capsys.readouterr().out)
-        stored = row["value"]
-        assert out["t_90"] == stored  # the time of the stopping pick (the JSON field keeps its name t_90)
+        # the time of the stopping pick (the JSON field keeps its name t_90); a censored run is
+        # stored at its time limit t_end (the objective's rule)
+        assert out["censored"] == bool(row["censored"])
+        assert (out["t_end"] if out["censored"] else out["t_90"]) == row["value"]
+    assert not r.validation_runs["censored"].all()  # at least one replayed t_90 is a real one
     assert r.replay_command().startswith("swarmforage run --config best.toml --world One50m --seed ")
 
 

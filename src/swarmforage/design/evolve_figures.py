@@ -20,6 +20,7 @@ def fitness_figure(generations, path: str | Path, title: str = "evolution") -> P
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
 
     from ..atomic import atomic_path
 
@@ -29,6 +30,7 @@ def fitness_figure(generations, path: str | Path, title: str = "evolution") -> P
     ax.plot(g, generations["best"], "s-", ms=3, label="population best")
     ax.plot(g, generations["best_so_far"], "k--", lw=1, label="best so far")
     ax.axhline(1.0, color="0.5", lw=0.8, ls=":", label="reference")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel("generation")
     ax.set_ylabel("fitness: mean t_90 / reference t_90")
     ax.set_title(title)
