@@ -28,6 +28,7 @@ import os
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -35,7 +36,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
 WORLDS = ["One50m", "Uniform50m"]
-BASELINES = {"RW": {"controller.kind": "rw"},
+BASELINES: dict[str, dict[str, Any]] = {"RW": {"controller.kind": "rw"},
              "RepAtt N0-Q1": {"controller.kind": "repatt", "comm.noise": 0.0, "comm.queue": 1},
              "RepAtt N100-Q40": {"controller.kind": "repatt", "comm.noise": 1.0, "comm.queue": 40}}
 
@@ -122,20 +123,24 @@ def main() -> None:
     instances = {"world": WORLDS}
     common = dict(generations=args.generations, popsize=args.popsize, reps=args.reps, workers=args.workers,
                   sigma0=0.5, seed=0)
+    result = None
     if args.compare:
         print(f"2. CMA-ES vs OpenAI-ES, same budget ({args.generations} generations × {args.popsize}, "
               f"{args.reps} reps × {len(WORLDS)} worlds), validated on {args.validate} seeds per world", flush=True)
         for method in ("cma", "openai-es"):
-            r = evolve(base, instances, method=method, store=store.with_suffix(f".{method}.sqlite"),
+            r = evolve(base, instances, method=method, store=store if method == "cma" else
+                       store.with_suffix(f".{method}.sqlite"),
                        validate=args.validate, progress=False, **common)
             last = r.generations.iloc[-1]
             print(f"  {method:10s} validated score {r.score:.3f} [{r.validation['ci_low'].iloc[-1]:.3f}, "
                   f"{r.validation['ci_high'].iloc[-1]:.3f}]  last population median {last['median']:.3f}  "
                   f"{r.runs} runs  {r.wall_s:.0f} s", flush=True)
+            if method == "cma":
+                result = r  # step 3's evolution (same settings, same store)
     print(f"3. evolution (cma) on {' + '.join(WORLDS)}, N100-Q40 noise, normalised by RW", flush=True)
-    t0 = time.perf_counter()
-    result = evolve(base, instances, method="cma", store=store, validate=args.validate, **common)
-    wall = time.perf_counter() - t0
+    if result is None:
+        result = evolve(base, instances, method="cma", store=store, validate=args.validate, **common)
+    wall = result.wall_s
     paths = result.save(args.out)
     steps = robot_steps(store, ["evolve", "evolve-validate"], base.swarm.n_robots, base.run.dt)
     workers = args.workers or os.cpu_count() or 1
@@ -147,7 +152,7 @@ def main() -> None:
     # the baselines on the validation's seeds (same namespace, so the same seeds per world)
     with Objective(result.best_config, instances, reference=None, store=store, workers=args.workers,
                    namespace=VALIDATION_NAMESPACE) as obj:
-        cands = [{"controller.weights": result.best["controller.weights"]}, *BASELINES.values()]
+        cands: list[dict[str, Any]] = [{"controller.weights": result.best["controller.weights"]}, *BASELINES.values()]
         df = obj.evaluate(cands, range(len(WORLDS)), range(args.validate))
     names = ["mlp evolved", *BASELINES]
     print(f"  validated t_90 (s), mean ± 95 % t-interval over {args.validate} seeds per world "

@@ -47,7 +47,7 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any, Iterable, Sequence
 
 from .core.errors import ConfigError
 
@@ -78,7 +78,7 @@ def flatten(weights: Sequence[Sequence[float]]) -> list[float]:
     return [float(w) for row in weights for w in row]
 
 
-def unflatten(vector: Sequence[float], hidden: int) -> tuple[tuple[float, ...], ...]:
+def unflatten(vector: Iterable[float], hidden: int) -> tuple[tuple[float, ...], ...]:
     """The config layout (``hidden`` rows of ``N_INPUTS + 1``, then ``N_OUTPUTS`` rows of ``hidden + 1``) of a flat vector."""
     vector = [float(v) for v in vector]
     if len(vector) != n_weights(hidden):
