@@ -7,6 +7,7 @@ so that runs end in tens of seconds of simulated time) in-process (``InlineExecu
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -22,6 +23,7 @@ from swarmforage.store import open_store
 BASE = SimConfig.from_dict({"controller": {"kind": "mlp"}, "swarm": {"n_robots": 12},
                             "run": {"max_time": 400.0, "stop_fraction": 0.1}})
 INSTANCES = {"world": ["One50m", "Uniform50m"]}
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "evolve"
 
 
 def tiny(store, generations=2, seed=3, method="cma", validate=2):
@@ -148,3 +150,11 @@ def test_spec_file_and_cli(tmp_path, capsys):
     assert main(["evolve", str(bad)]) == 2
     err = capsys.readouterr().err
     assert "evolve.generashuns" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+def test_the_examples_load():
+    spec = load_evolve_spec(EXAMPLES / "spec.toml")
+    assert spec["base"].controller.kind == "mlp" and spec["instances"] == {"world": ["One50m", "Uniform50m"]}
+    best = SimConfig.from_toml(EXAMPLES / "best.toml")
+    assert best.controller.kind == "mlp" and best.comm.queue == 40
+    assert flatten(best.controller.weights) != flatten(hand_weights(4))
