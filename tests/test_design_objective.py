@@ -117,3 +117,20 @@ def test_raw_values_without_reference_and_fresh_seeds(tmp_path):
         fresh = obj.fresh("design-validation")
         assert fresh.seed(0, 0) != obj.seed(0, 0) and fresh.seed(0, 0) == fresh.seed(0, 0)
         assert fresh.evaluate(CANDIDATES[:1], [0], [0]).seed.iloc[0] == fresh.seed(0, 0)
+
+
+def _mean_distance(result) -> float:
+    return float(sum(result.robot_distance) / len(result.robot_distance))
+
+
+def test_a_registered_metric_is_the_value(tmp_path):
+    sf.register_metric("tune_test_distance", _mean_distance)
+    with Objective(SMALL, INSTANCES, metric="tune_test_distance", reference=None, store=tmp_path / "m.sqlite",
+                   executor=InlineExecutor()) as obj:
+        df = obj.evaluate(CANDIDATES[:1], [0], [0, 1])
+        assert obj.namespace == "design-tune_test_distance"
+    row = df.iloc[1]
+    result = sf.simulate(obj.config(CANDIDATES[0], 0), int(row.seed))
+    assert row.value == pytest.approx(_mean_distance(result)) and (df.score == df.value).all()
+    with pytest.raises(ConfigError, match="metric"):
+        Objective(SMALL, INSTANCES, metric="no_such_metric", executor=InlineExecutor())

@@ -187,7 +187,9 @@ class Objective:
         objective's lifetime.
     workers, executor, scheduler : as :func:`swarmforage.sweep` (``executor`` may also be an
         :class:`~swarmforage.executors.Executor` instance, e.g. ``InlineExecutor()``).
-    namespace : the store's experiment name and seed namespace of the runs.
+    namespace : the store's experiment name and seed namespace of the runs (the default
+        ``"design"`` becomes ``"design-{metric}"`` for a custom metric: a run stores the metrics
+        its sweep computed, so runs made for another metric cannot be reused).
     progress : called with each :class:`~swarmforage.experiments.sweep.Progress` of a sweep.
 
     Attributes
@@ -227,10 +229,12 @@ class Objective:
                 raise ConfigError(exc.field_name.replace("space.", "reference.", 1), exc.value, exc.allowed) from None
         self.reference = None if reference is None else dict(reference)
         self.metric = self._check_metric(metric)
-        self.namespace = namespace
+        # a custom metric is stored only by the runs that computed it: its runs get their own namespace
+        self.namespace = f"{namespace}-{metric}" if namespace == DEFAULT_NAMESPACE and metric != "t_90" else namespace
         self.progress = progress
         self.requested: set[str] = set()
         self._values: dict[str, tuple[float, bool]] = {}
+        self._prefilled = False
         self._configs: dict[tuple[str, int], str] = {}
         self._res = _Resources(store, executor, workers, scheduler)
 
@@ -269,6 +273,7 @@ class Objective:
         other.namespace = namespace
         other.requested = set()
         other._values = {}
+        other._prefilled = False
         return other
 
     # -- configurations and seeds ----------------------------------------------------------
@@ -363,6 +368,11 @@ class Objective:
         specs = self._specs(candidates, instance_ids, reps)
         self.requested |= {s.run_key for s in specs}
         missing = [s for s in {s.run_key: s for s in specs}.values() if s.run_key not in self._values]
+        if missing and not self._prefilled:  # one read of what the ledger holds (a resumed tune reruns no sweep)
+            self._res.open()
+            self._read_values(None)
+            self._prefilled = True
+            missing = [s for s in missing if s.run_key not in self._values]
         if missing:
             self._res.open()
             experiment = _Runs(name=self.namespace, title="tuning runs", grid=_no_grid, table=_no_table,
@@ -394,11 +404,12 @@ class Objective:
                                  spec.run_key, ref_key))
         return pd.DataFrame(rows, columns=list(EVALUATION_COLUMNS))
 
-    def _read_values(self, keys: set[str]) -> None:
-        """Cache ``(value, censored)`` of the stored runs ``keys`` (module docstring, "Values")."""
-        runs = {r.run_key: r for r in self._res.ledger.runs(self.namespace) if r.run_key in keys}
+    def _read_values(self, keys: set[str] | None) -> None:
+        """Cache ``(value, censored)`` of the stored runs ``keys`` (every stored run of the namespace
+        when ``None``) (module docstring, "Values")."""
+        runs = {r.run_key: r for r in self._res.ledger.runs(self.namespace) if keys is None or r.run_key in keys}
         metrics = self._res.ledger.metrics(self.namespace) if self.metric != "t_90" else {}
-        for key in keys:
+        for key in (runs if keys is None else keys):
             run = runs.get(key)
             if run is None:
                 raise RuntimeError(f"run {key[:12]} is not in the store {self.store_path} after its sweep")
