@@ -36,7 +36,7 @@ def register(subparsers) -> None:
     p.add_argument("--popsize", type=int, default=None, help="vectors per generation (default: the spec's or the strategy's)")
     p.add_argument("--method", choices=("cma", "openai-es"), default=None, help="strategy (default: the spec's, else cma)")
     p.add_argument("--seed", type=int, default=None, help="the strategy's seed (default: the spec's, else 0)")
-    p.add_argument("--store", default=None, metavar="LEDGER", help="ledger of the runs (resumable; default: a temporary one)")
+    p.add_argument("--store", default=None, metavar="LEDGER", help="ledger of the runs (resumable; default: the spec's store, else a temporary one)")
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
     p.add_argument("--executor", choices=("local", "dask"), default="local", help="where the runs go (default local)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler address (with --executor dask)")
@@ -54,13 +54,13 @@ def _evolve(args: argparse.Namespace) -> int:
     from ..design.evolve import evolve, load_evolve_spec
 
     spec = load_evolve_spec(args.spec)
-    for name in ("generations", "popsize", "method", "seed"):
+    for name in ("generations", "popsize", "method", "seed", "store"):
         if getattr(args, name) is not None:
             spec[name] = getattr(args, name)
     out = Path(args.out) if args.out else Path(args.spec).with_name(Path(args.spec).stem + "-evolve")
     require_writable_folder("--out", out)
     out.mkdir(parents=True, exist_ok=True)
-    result = evolve(store=args.store, workers=args.workers, executor=args.executor, scheduler=args.scheduler,
+    result = evolve(workers=args.workers, executor=args.executor, scheduler=args.scheduler,
                     progress=not (args.quiet or args.json), **spec)
     paths = result.save(out)
     replay = result.replay_command(str(paths["best.toml"])) if len(result.validation_runs) else None

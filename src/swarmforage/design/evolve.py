@@ -363,7 +363,7 @@ def evolve(base: SimConfig, instances: Mapping[str, Sequence[Any]] | Sequence[Ma
 # --------------------------------------------------------------------------- the spec file
 #: keys of a spec's ``[evolve]`` table, with the :func:`evolve` argument each one sets
 SPEC_KEYS = ("generations", "popsize", "sigma0", "seed", "reps", "validate", "method", "hidden", "metric",
-             "reference")
+             "reference", "store")
 
 
 def load_evolve_spec(path: str | Path) -> dict[str, Any]:
@@ -379,6 +379,7 @@ def load_evolve_spec(path: str | Path) -> dict[str, Any]:
         method = "cma"                 # or "openai-es"
         hidden = 4
         reference = { "controller.kind" = "rw" }   # false: raw metric values
+        store = "evolve.sqlite"        # the ledger (relative to this file); --store overrides
 
         [instances]                    # axes, their product (as a sweep's grid)
         world = ["One50m", "Uniform50m"]
@@ -394,6 +395,8 @@ def load_evolve_spec(path: str | Path) -> dict[str, Any]:
     p = Path(path)
     try:
         data = tomllib.loads(p.read_text())
+    except UnicodeDecodeError:
+        raise ConfigError("spec file", str(path), "must be a UTF-8 text TOML file (this is not text)") from None
     except OSError as exc:
         raise ConfigError("spec file", str(path), f"must be a readable TOML file ({exc.strerror})") from None
     except tomllib.TOMLDecodeError as exc:
@@ -410,6 +413,10 @@ def load_evolve_spec(path: str | Path) -> dict[str, Any]:
     out: dict[str, Any] = dict(table)
     if out.get("reference", True) is False:
         out["reference"] = None
+    if "store" in out:
+        if not isinstance(out["store"], str) or not out["store"]:
+            raise ConfigError("evolve.store", out["store"], "must be a file name (relative to the spec file)")
+        out["store"] = str(p.parent / out["store"])
     instances = data.get("instances")
     if not isinstance(instances, dict) or not instances:
         raise ConfigError("instances", instances, "must be a table of axes, e.g. world = [\"One50m\"]")
