@@ -14,7 +14,7 @@ from .version import __version__
 
 __all__ = ["SimConfig", "ConfigError", "RunResult", "simulate", "Simulation", "register_controller",
            "Controller", "sweep", "register_metric", "register_reporter", "Collect", "__version__",
-           "tune", "TuneResult", "Categorical", "Integer", "Real"]
+           "tune", "TuneResult", "evolve", "Categorical", "Integer", "Real"]
 
 
 def __getattr__(name):  # lazy: the viewers import matplotlib, the controllers numba, the batch API pandas
@@ -42,4 +42,8 @@ def __getattr__(name):  # lazy: the viewers import matplotlib, the controllers n
         from . import controllers
 
         return getattr(controllers, name)
+    if name == "evolve":
+        from .design.evolve import evolve
+
+        return evolve
     raise AttributeError(name)

@@ -39,6 +39,7 @@ COMMAND_MODULES = (
     "plan",  # plan
     "viz",  # animate, show-world
     "tune",  # tune
+    "evolve",  # evolve
 )
 
 #: Exit code after SIGTERM (128 + 15), as shells report a process it ended.
