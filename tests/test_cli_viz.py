@@ -121,7 +121,7 @@ def test_animate_a_real_recording(tmp_path, capsys):
         from swarmforage import simulate  # noqa: F401
     except ImportError:  # pragma: no cover - before the kernel landed
         pytest.skip("swarmforage.simulate not available")
-    from swarmforage.recording import record
+    from swarmforage.viz import record
 
     record(SimConfig.from_dict({"run": {"max_time": 20}, "swarm": {"n_robots": 9}}), 2, tmp_path / "run.npz")
     assert main(["animate", str(tmp_path / "run.npz"), "--out", str(tmp_path / "run.gif"), "--speed", "10",

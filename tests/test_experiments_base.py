@@ -15,7 +15,7 @@ from swarmforage.experiments.algorithms import algorithm_overrides, display_name
 from swarmforage.experiments.claims import claims_of
 from swarmforage.experiments.base import (Experiment, GridOptions, GridPoint, canonical_json, config_key, run_key,
                                           run_seed)
-from swarmforage.experiments.user import load_user_experiment, user_experiment
+from swarmforage.experiments.user import load_user_experiment, resolve_experiment, user_experiment
 
 SPEC = Path(__file__).resolve().parents[2] / "shared" / "SPEC.md"
 #: SPEC §8 rows that are modelling commands (tables and fits), not sweeps of runs.
@@ -163,7 +163,7 @@ def test_user_experiment_from_toml(tmp_path):
     assert {(c.world.name, c.world.arena_side) for c in cfgs} == {("One50m", 50.0), ("Two100m", 100.0)}
     assert {c.swarm.capacity for c in cfgs} == {3, 5}
     assert len(e.specs(GridOptions(worlds=("Two100m",), reps=1))) == 4
-    assert registry.resolve_experiment(str(path)).name == "mine"
+    assert resolve_experiment(str(path)).name == "mine"
 
 
 @pytest.mark.parametrize("change, match", [

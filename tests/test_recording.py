@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from swarmforage.config import ConfigError, SimConfig
-from swarmforage.recording import FORMAT_VERSION, Recording, load, record, save
+from swarmforage.recording import FORMAT_VERSION, Recording, load, save
+from swarmforage.viz import record
 
 FRAME_ARRAYS = ("times", "pos", "heading", "state", "carried", "broadcast", "picked")
 

@@ -37,65 +37,10 @@ from pathlib import Path
 from typing import Any, Iterator, Mapping
 
 from .config import ConfigError, SimConfig
+from .result import config_columns, result_row
+from .store import runs_frame
 
-__all__ = ["sweep", "result_row", "runs_frame"]
-
-#: Per-robot arrays of a result summarised as a mean over robots, by column prefix.
-_STATE_NAMES = ("searching", "acquiring", "homing", "avoiding", "picking", "parked")
-_SIGNAL_NAMES = ("repulsion", "attraction")
-_SCALARS = ("t_90", "t_end", "censored", "picked", "delivered", "steps", "seed")
-
-
-def _mean(values) -> float:
-    vals = [v for v in values if v is not None and math.isfinite(v)]
-    return sum(vals) / len(vals) if vals else math.nan
-
-
-def config_columns(config: Mapping[str, Any]) -> dict[str, Any]:
-    """A config dict (:meth:`SimConfig.to_dict`) as ``section.field`` columns, lists left out."""
-    out: dict[str, Any] = {"profile": config.get("profile")}
-    for section, values in config.items():
-        if isinstance(values, dict):
-            for name, value in values.items():
-                if not isinstance(value, (list, tuple, dict)):
-                    out[f"{section}.{name}"] = value
-    return out
-
-
-def result_row(result: Mapping[str, Any]) -> dict[str, Any]:
-    """One flat row of a result dict (:meth:`RunResult.to_dict`): metrics, then config columns."""
-    row: dict[str, Any] = {k: result.get(k) for k in _SCALARS}
-    row["t_90"] = math.nan if row["t_90"] is None else float(row["t_90"])
-    row["distance_m"] = _mean(result.get("robot_distance") or ())
-    for name in _STATE_NAMES:
-        row[f"time_{name}_s"] = _mean((result.get("time_in_state") or {}).get(name) or ())
-    for name in _SIGNAL_NAMES:
-        row[f"broadcast_{name}_s"] = _mean((result.get("broadcast_time") or {}).get(name) or ())
-    row["version"] = result.get("version")
-    if "config" in result:
-        row.update(config_columns(result["config"]))
-    return row
-
-
-def runs_frame(store, experiment: str | None = None):
-    """Every stored run (of ``experiment``, or all) as a DataFrame: labels, rep, keys, :func:`result_row`,
-    then one column per stored custom metric (:mod:`swarmforage.metrics`; NaN where a run lacks it)."""
-    import pandas as pd
-
-    names = [experiment] if experiment is not None else store.experiments()
-    metrics = store.metrics(experiment)
-    metric_names = sorted({m for values in metrics.values() for m in values})
-    rows = []
-    for name in names:
-        for run in store.runs(name, with_results=True):
-            row: dict[str, Any] = {"experiment": run.experiment, **run.labels, "rep": run.rep, "run_key": run.run_key}
-            row.update(result_row(run.result or {}))
-            values = metrics.get(run.run_key, {})
-            for m in metric_names:
-                v = values.get(m)
-                row[m] = math.nan if v is None else v
-            rows.append(row)
-    return pd.DataFrame(rows)
+__all__ = ["sweep", "result_row", "runs_frame", "config_columns"]  # rows: result.py, frames: store.py
 
 
 @contextlib.contextmanager

@@ -85,6 +85,7 @@ __all__ = [
     "register_controller_config",
     "controller_config_class",
     "register_detector_config",
+    "stationary_p_s",
 ]
 
 
@@ -567,10 +568,15 @@ class VisionConfig:
 
     @property
     def p_s(self) -> float:
-        """Stationary detection probability of the chain."""
-        from .models.vision import stationary_p_s
-
+        """Stationary detection probability of the chain (:func:`stationary_p_s`)."""
         return stationary_p_s(self.p_s2s, self.p_u2s)
+
+
+def stationary_p_s(p_s2s: float, p_u2s: float) -> float:
+    """The markov detector's long-run detection probability ``P_s = P_u2s / (P_u2s + 1 − P_s2s)`` (SPEC §3);
+    1 for the degenerate always-seen chain (denominator 0). Re-exported by :mod:`swarmforage.models.vision`."""
+    den = p_u2s + (1.0 - p_s2s)  # 1 - p_s2s first: exact, so P_s never exceeds 1
+    return 1.0 if den == 0.0 else p_u2s / den
 
 
 #: detector model name -> the dataclass of its own fields (``None``: none beyond ``p_s2s``/``p_u2s``).

@@ -24,14 +24,14 @@ import math
 
 import numpy as np
 
+from .core.errors import ConfigError
+
 __all__ = ["check_targets", "check_starts"]
 
 _EPS = 1e-9  # m: ring formations put touching robots exactly 2r apart
 
 
 def _config_error(field: str, value, allowed: str):
-    from .config import ConfigError  # the checks are called while config.py builds a SimConfig
-
     return ConfigError(field, value, allowed)
 
 

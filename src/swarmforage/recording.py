@@ -50,7 +50,7 @@ from .modes import SIGNAL_NAMES, STATE_NAMES
 if TYPE_CHECKING:  # pragma: no cover
     from .result import RunResult
 
-__all__ = ["Recording", "save", "load", "record", "check_arrays", "check_writable", "FORMAT_NAME", "FORMAT_VERSION"]
+__all__ = ["Recording", "save", "load", "check_arrays", "check_writable", "FORMAT_NAME", "FORMAT_VERSION"]
 
 #: Value of the ``format`` entry of a recording file.
 FORMAT_NAME = "swarmforage-recording"
@@ -295,27 +295,3 @@ def check_writable(path: Path, what: str) -> None:
         raise ConfigError(what, str(path), f"must be in an existing folder ({parent} does not exist)")
     if not os.access(parent, os.W_OK | os.X_OK) or (path.exists() and not os.access(path, os.W_OK)):
         raise ConfigError(what, str(path), "must be a writable path (permission denied)")
-
-
-def record(config: SimConfig, seed: int, path: str | os.PathLike, every: float = 0.5) -> "RunResult":
-    """Run ``simulate(config, seed, record_every=every)`` and save its recording to ``path``.
-
-    Parameters
-    ----------
-    config, seed : as for :func:`swarmforage.simulate`.
-    path : the ``.npz`` file to write (checked before the run starts).
-    every : s of simulated time between snapshots.
-
-    Returns
-    -------
-    RunResult
-        The run's result; ``result.recording`` is what was saved.
-    """
-    check_writable(Path(path), "recording file")
-    from . import simulate  # lazy: the kernel compiles on first use
-
-    result = simulate(config, seed, record_every=every)
-    if result.recording is None:  # pragma: no cover - simulate records whenever record_every > 0
-        raise ConfigError("record_every", every, "must be > 0 to record snapshots")
-    save(result.recording, path)
-    return result

@@ -5,14 +5,14 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 
 from .config import SimConfig
 from .modes import SIGNAL_NAMES, STATE_NAMES
 
-__all__ = ["RunResult", "STATE_NAMES", "SIGNAL_NAMES"]
+__all__ = ["RunResult", "STATE_NAMES", "SIGNAL_NAMES", "result_row", "config_columns"]
 
 # STATE_NAMES (columns of time_in_state) and SIGNAL_NAMES (columns of broadcast_time) live in .modes.
 
@@ -64,9 +64,7 @@ class RunResult:
 
     def to_row(self) -> dict[str, Any]:
         """One flat row (metrics, per-robot means, ``section.field`` config columns), as in
-        :func:`swarmforage.sweep` DataFrames (:func:`swarmforage.batch.result_row`)."""
-        from .batch import result_row
-
+        :func:`swarmforage.sweep` DataFrames (:func:`result_row`)."""
         return result_row(self.to_dict())
 
     def __repr__(self) -> str:
@@ -125,3 +123,43 @@ class RunResult:
             robot_picks=np.array(d["robot_picks"], dtype=np.int64), time_in_state=tis, broadcast_time=bt,
             steps=d["steps"], seed=d["seed"], config=SimConfig.from_dict(d["config"]), version=d["version"],
         )
+
+
+#: The scalar fields of a result dict that are columns of a row as they are.
+_SCALARS = ("t_90", "t_end", "censored", "picked", "delivered", "steps", "seed")
+
+
+def _mean(values) -> float:
+    vals = [v for v in values if v is not None and math.isfinite(v)]
+    return sum(vals) / len(vals) if vals else math.nan
+
+
+def config_columns(config: Mapping[str, Any]) -> dict[str, Any]:
+    """A config dict (:meth:`SimConfig.to_dict`) as ``section.field`` columns, lists left out."""
+    out: dict[str, Any] = {"profile": config.get("profile")}
+    for section, values in config.items():
+        if isinstance(values, dict):
+            for name, value in values.items():
+                if not isinstance(value, (list, tuple, dict)):
+                    out[f"{section}.{name}"] = value
+    return out
+
+
+def result_row(result: Mapping[str, Any]) -> dict[str, Any]:
+    """One flat row of a result dict (:meth:`RunResult.to_dict`): metrics, then config columns.
+
+    The per-robot arrays are summarised as means over robots: ``distance_m`` (m), ``time_{state}_s``
+    per :data:`~swarmforage.modes.STATE_NAMES` and ``broadcast_{signal}_s`` per
+    :data:`~swarmforage.modes.SIGNAL_NAMES` (s); the rows of :func:`swarmforage.sweep` DataFrames.
+    """
+    row: dict[str, Any] = {k: result.get(k) for k in _SCALARS}
+    row["t_90"] = math.nan if row["t_90"] is None else float(row["t_90"])
+    row["distance_m"] = _mean(result.get("robot_distance") or ())
+    for name in STATE_NAMES:
+        row[f"time_{name}_s"] = _mean((result.get("time_in_state") or {}).get(name) or ())
+    for name in SIGNAL_NAMES:
+        row[f"broadcast_{name}_s"] = _mean((result.get("broadcast_time") or {}).get(name) or ())
+    row["version"] = result.get("version")
+    if "config" in result:
+        row.update(config_columns(result["config"]))
+    return row

@@ -65,6 +65,7 @@ import datetime as _dt
 import fcntl
 import hashlib
 import json
+import math
 import os
 import re
 import sqlite3
@@ -73,10 +74,11 @@ from pathlib import Path
 from typing import Any, Iterable, Iterator, Mapping
 
 from .config import ConfigError
+from .result import result_row
 from .result_packing import compress_text, decompress_text, pack, unpack
 
 __all__ = ["APPLICATION_ID", "SCHEMA_VERSION", "READABLE_VERSIONS", "RUN_COLUMNS", "EXPORT_FORMATS", "StoredRun",
-           "NewRun", "Store", "open_store", "export_runs", "export_collected", "convert_ledger", "EXTRA_TABLES"]
+           "NewRun", "Store", "open_store", "export_runs", "export_collected", "convert_ledger", "EXTRA_TABLES", "runs_frame"]
 
 #: ``PRAGMA application_id`` of a swarmforage store: the ASCII bytes "SWFR".
 APPLICATION_ID = 0x53574652
@@ -594,9 +596,7 @@ class Store:
 
     def to_pandas(self, experiment: str | None = None):
         """Every stored run (of ``experiment``, or all) as a pandas DataFrame, one row per run,
-        flattened as :func:`swarmforage.sweep` does (:func:`swarmforage.batch.runs_frame`)."""
-        from .batch import runs_frame
-
+        flattened as :func:`swarmforage.sweep` does (:func:`runs_frame`)."""
         return runs_frame(self, experiment)
 
 
@@ -824,3 +824,24 @@ def export_collected(store: Store, path: str | Path, fmt: str = "parquet", exper
     else:
         frame.to_csv(out, index=False)
     return len(frame)
+
+
+def runs_frame(store, experiment: str | None = None):
+    """Every stored run (of ``experiment``, or all) as a DataFrame: labels, rep, keys, :func:`result_row`,
+    then one column per stored custom metric (:mod:`swarmforage.metrics`; NaN where a run lacks it)."""
+    import pandas as pd
+
+    names = [experiment] if experiment is not None else store.experiments()
+    metrics = store.metrics(experiment)
+    metric_names = sorted({m for values in metrics.values() for m in values})
+    rows = []
+    for name in names:
+        for run in store.runs(name, with_results=True):
+            row: dict[str, Any] = {"experiment": run.experiment, **run.labels, "rep": run.rep, "run_key": run.run_key}
+            row.update(result_row(run.result or {}))
+            values = metrics.get(run.run_key, {})
+            for m in metric_names:
+                v = values.get(m)
+                row[m] = math.nan if v is None else v
+            rows.append(row)
+    return pd.DataFrame(rows)

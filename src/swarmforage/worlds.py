@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .core.errors import ConfigError
 from .geometry import check_starts, check_targets
 
 __all__ = [
@@ -126,8 +127,6 @@ def _read_rows(path: str | Path, field_name: str, columns: tuple[str, ...]) -> n
     """Rows of ``columns`` from a CSV: a header naming them (plus an optional label column), or
     no header and exactly ``len(columns)`` numbers per row. Anything else — another file kind
     such as a routes CSV, binary data, text that is not UTF-8 — is a :class:`ConfigError`."""
-    from .config import ConfigError
-
     p = Path(path)
     what = ",".join(columns)
     try:
@@ -225,8 +224,6 @@ def check_world(world, swarm) -> None:
 
 @functools.lru_cache(maxsize=512)
 def _check_world_cached(world, n_robots: int, radius: float) -> None:
-    from .config import ConfigError
-
     spec = WORLDS.get(world.name)
     if spec is not None:
         if world.arena_side != spec.arena_side:

@@ -164,7 +164,7 @@ def _finish(report) -> int:
 
 # --------------------------------------------------------------------------- handlers
 def _cmd_experiment(args: argparse.Namespace) -> int:
-    from ..experiments.registry import resolve_experiment
+    from ..experiments.user import resolve_experiment
     from ..store import open_store
 
     experiment = _user_with(args, "collect") or resolve_experiment(args.name)
@@ -177,7 +177,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
 
 
 def _table_of(args: argparse.Namespace):
-    from ..experiments.registry import resolve_experiment
+    from ..experiments.user import resolve_experiment
     from ..experiments.tables import select_runs
     from ..store import open_store
 

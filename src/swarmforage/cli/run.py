@@ -145,7 +145,7 @@ def config_from_args(args: argparse.Namespace) -> SimConfig:
 
 # --------------------------------------------------------------------------- commands
 def cmd_run(args) -> int:
-    from .. import simulate
+    from ..simulation import simulate
 
     config = config_from_args(args)
     if args.seed < 0:

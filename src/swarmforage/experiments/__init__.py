@@ -7,6 +7,14 @@ writes the report. Importing this package imports no kernel and no plotting libr
 """
 
 from .base import Experiment, GridOptions
-from .registry import get, names, resolve_experiment
+from .registry import get, names
 
 __all__ = ["Experiment", "GridOptions", "get", "names", "resolve_experiment"]
+
+
+def __getattr__(name):  # lazy: a user experiment's module imports the tables and figures
+    if name == "resolve_experiment":
+        from .user import resolve_experiment
+
+        return resolve_experiment
+    raise AttributeError(name)

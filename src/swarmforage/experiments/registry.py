@@ -1,18 +1,18 @@
 """The registry of the study's experiments (SPEC §8): name -> module holding its ``EXPERIMENT``.
 
 Modules are imported on first use, so listing names imports nothing heavy. A name given as
-a path to a ``.toml`` file is a user experiment (:mod:`.user`).
+a path to a ``.toml`` file is a user experiment (:mod:`.user`, whose ``resolve_experiment``
+takes either; this module does not import it).
 """
 
 from __future__ import annotations
 
 import importlib
-from pathlib import Path
 
 from ..config import ConfigError
 from .base import Experiment
 
-__all__ = ["names", "get", "resolve_experiment", "REGISTRY"]
+__all__ = ["names", "get", "REGISTRY"]
 
 #: name -> module path; each module defines ``EXPERIMENT``.
 REGISTRY: dict[str, str] = {
@@ -39,14 +39,3 @@ def get(name: str) -> Experiment:
     if experiment.name != name:  # a registry typo would otherwise mix two experiments' runs
         raise ConfigError("experiment", name, f"module {REGISTRY[name]} defines {experiment.name!r}")
     return experiment
-
-
-def resolve_experiment(name_or_path: str) -> Experiment:
-    """A registered name, or a path to a user experiment TOML file."""
-    if name_or_path in REGISTRY:
-        return get(name_or_path)
-    if name_or_path.endswith(".toml") or Path(name_or_path).is_file():
-        from .user import load_user_experiment
-
-        return load_user_experiment(name_or_path)
-    return get(name_or_path)

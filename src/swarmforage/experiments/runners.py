@@ -13,7 +13,7 @@ __all__ = ["run_simulation", "warm_simulation", "SimulationWithExtras"]
 
 def run_simulation(config_json: str, seed: int) -> str:
     """``simulate(SimConfig.from_dict(config), seed).to_json()`` (SPEC §6 record)."""
-    from .. import simulate
+    from ..simulation import simulate
     from ..config import SimConfig
 
     config = SimConfig.from_dict(json.loads(config_json))
@@ -22,7 +22,7 @@ def run_simulation(config_json: str, seed: int) -> str:
 
 def warm_simulation() -> None:
     """Import the kernel and run a tiny simulation once, so the numba cache is loaded before the first real run."""
-    from .. import simulate
+    from ..simulation import simulate
     from ..config import SimConfig
 
     simulate(SimConfig().replace(swarm={"n_robots": 2}, run={"max_time": 1.0}), 0)
@@ -67,7 +67,7 @@ class SimulationWithExtras:
     def __call__(self, config_json: str, seed: int):
         import pickle
 
-        from .. import simulate
+        from ..simulation import simulate
         from ..config import SimConfig
         from ..metrics import compute_metrics
         from ..plugins import register

@@ -48,9 +48,10 @@ from ..worlds import WORLDS
 from .algorithms import algorithm_overrides, display_name
 from .base import DEFAULT_REPS, Experiment, GridPoint, QuickSettings, Resolved
 from .figures import grouped_bars, panel_axes
+from .registry import get, names
 from .tables import CENSORING_NOTE, NORM_COLUMNS, normalisation_note, TIME_COLUMNS, Part, Table, normalise, time_rows
 
-__all__ = ["load_user_experiment", "user_experiment"]
+__all__ = ["load_user_experiment", "user_experiment", "resolve_experiment"]
 
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 _EXPERIMENT_KEYS = {"name", "title", "reps", "normalise", "quick", "collect", "metrics", "metric", "plugins"}
@@ -80,10 +81,17 @@ def load_user_experiment(path: str | Path, collect: int | None = None, metric: s
     return user_experiment(data, source=str(path))
 
 
+def resolve_experiment(name_or_path: str) -> Experiment:
+    """A registered name (:mod:`.registry`), or a path to a user experiment TOML file."""
+    if name_or_path in names():
+        return get(name_or_path)
+    if name_or_path.endswith(".toml") or Path(name_or_path).is_file():
+        return load_user_experiment(name_or_path)
+    return get(name_or_path)
+
+
 def user_experiment(data: dict[str, Any], source: str = "<dict>") -> Experiment:
     """The :class:`Experiment` a parsed TOML table describes."""
-    from .registry import names
-
     unknown = set(data) - {"experiment", "base", "axes"}
     if unknown:
         raise ConfigError(f"{source}", sorted(unknown)[0], "unknown table; allowed: experiment, base, axes")

@@ -6,11 +6,9 @@ probability is
 
     P_s = P_u2s / (P_u2s + 1 − P_s2s).                                  (SPEC §3)
 
-Presets are the study's measured means over tracked litter objects, convention
-``nafilter_0`` (a never-seen object counts P_s2s = 0, a never-unseen one
-P_u2s = 1/(unseen + 1)), from the authors' ``track-detections`` repository (master
-177abd84), files ``TPandFN_probability_means_nafilter_0.csv`` for video at 50 fps and the
-same video sampled at 1 fps (``shared/data/original/vision/{50fps,1fps}/``).
+The presets (:data:`PRESETS`, :func:`get_preset`; the study's measured chains and the user's
+saved ones) live in :mod:`.vision_presets_store` and are re-exported here; ``stationary_p_s``
+is :func:`swarmforage.config.stationary_p_s` (the vision section's ``p_s`` needs it).
 
 Detector models as plug-ins. The chain is one entry, ``markov``, of :data:`DETECTORS`; a
 :class:`DetectorModel` registered with :func:`register_detector` adds another, selected by
@@ -26,32 +24,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
+from ..config import stationary_p_s
 from ..core import rng
 from ..core.jit import CompiledIdentities, kernel_jit
+from .vision_presets_store import PRESETS, DetectorPreset, get_preset, register_preset
 
 __all__ = ["DetectorPreset", "PRESETS", "stationary_p_s", "chain_next", "get_preset", "register_preset",
            "DetectorModel", "DETECTORS", "BUILT_IN", "register_detector", "detector_model", "markov_detect"]
-
-
-@dataclass(frozen=True)
-class DetectorPreset:
-    """A detector's chain parameters, measured at ``fps`` frames per second."""
-
-    name: str
-    p_s2s: float
-    p_u2s: float
-    fps: float
-    source: str
-
-    @property
-    def p_s(self) -> float:
-        return stationary_p_s(self.p_s2s, self.p_u2s)
-
-
-def stationary_p_s(p_s2s: float, p_u2s: float) -> float:
-    """``P_s = P_u2s / (P_u2s + 1 − P_s2s)``; 1 for the degenerate always-seen chain (denominator 0)."""
-    den = p_u2s + (1.0 - p_s2s)  # 1 - p_s2s first: exact, so P_s never exceeds 1
-    return 1.0 if den == 0.0 else p_u2s / den
 
 
 @kernel_jit
@@ -142,38 +121,3 @@ def detector_model(name: str) -> DetectorModel:
 
         raise ConfigError("vision.detector", name, "must be one of " + ", ".join(DETECTORS))
     return DETECTORS[name]
-
-
-_SRC = "elcymon/track-detections@177abd84 TPandFN_probability_means_nafilter_0.csv"
-
-# name -> (P_s2s, P_u2s) at 50 fps, then at 1 fps (values copied with full precision).
-_MEASURED = {
-    "mSSD-124": ((0.7896034485756342, 0.12926699432582647), (0.4820078546882671, 0.3827085817144729)),
-    "mSSD-220": ((0.8557869930679858, 0.2567338738227998), (0.6352391472052741, 0.4915871847020592)),
-    "yolov3-tiny-128": ((0.4358072959289979, 0.022416734766145325), (0.1300441826215022, 0.13099100621191936)),
-    "yolov3-tiny-224": ((0.5462339420347359, 0.0563296468091533), (0.20370643102601874, 0.1982525656310634)),
-}
-
-PRESETS: dict[str, DetectorPreset] = {}
-for _name, ((_s50, _u50), (_s1, _u1)) in _MEASURED.items():
-    PRESETS[f"{_name}@50fps"] = DetectorPreset(f"{_name}@50fps", _s50, _u50, 50.0, _SRC + " (50fps)")
-    PRESETS[f"{_name}@1fps"] = DetectorPreset(f"{_name}@1fps", _s1, _u1, 1.0, _SRC + " (1fps)")
-PRESETS["perfect"] = DetectorPreset("perfect", 1.0, 1.0, 40.0, "P_u2s = P_s2s = 1 (SPEC §3)")
-
-
-def register_preset(preset: DetectorPreset) -> None:
-    """Add a preset (e.g. one fitted by ``swarmforage vision fit``) for this process."""
-    PRESETS[preset.name] = preset
-
-
-def get_preset(name: str) -> DetectorPreset:
-    """A preset by name; presets saved by ``swarmforage vision fit --save-preset`` are found too."""
-    from ..config import ConfigError
-    from .vision_presets_store import load_user_presets
-
-    if name not in PRESETS:
-        for p in load_user_presets():
-            PRESETS.setdefault(p.name, p)
-    if name not in PRESETS:
-        raise ConfigError("vision preset", name, "must be one of " + ", ".join(sorted(PRESETS)))
-    return PRESETS[name]

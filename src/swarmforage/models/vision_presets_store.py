@@ -1,6 +1,14 @@
-"""User detector presets saved as TOML files (one per preset) in the presets folder.
+"""Detector presets: the study's measured chains (:data:`PRESETS`) and the user's, saved as TOML files.
 
-The folder is ``$SWARMFORAGE_HOME/presets`` when ``SWARMFORAGE_HOME`` is set, else
+Built-in presets are the study's measured means over tracked litter objects, convention
+``nafilter_0`` (a never-seen object counts P_s2s = 0, a never-unseen one
+P_u2s = 1/(unseen + 1)), from the authors' ``track-detections`` repository (master
+177abd84), files ``TPandFN_probability_means_nafilter_0.csv`` for video at 50 fps and the
+same video sampled at 1 fps (``shared/data/original/vision/{50fps,1fps}/``). They are
+re-exported by :mod:`swarmforage.models.vision` (``DetectorPreset``, ``PRESETS``,
+``get_preset``, ``register_preset``), which this module does not import.
+
+User presets are TOML files (one per preset) in the presets folder. The folder is ``$SWARMFORAGE_HOME/presets`` when ``SWARMFORAGE_HOME`` is set, else
 ``~/.swarmforage/presets``; it is resolved at each call, never at import.
 :func:`swarmforage.models.vision.get_preset` reads it for names that are not built in, so
 a preset saved by ``swarmforage vision fit FILE --save-preset NAME`` can be used with
@@ -19,15 +27,64 @@ import math
 import os
 import re
 import tomllib
+from dataclasses import dataclass
 from pathlib import Path
 
 import tomli_w
 
 from ..atomic import atomic_write
-from ..config import ConfigError
-from .vision import PRESETS, DetectorPreset
+from ..config import ConfigError, stationary_p_s
 
-__all__ = ["presets_dir", "save_user_preset", "load_user_presets"]
+__all__ = ["DetectorPreset", "PRESETS", "get_preset", "register_preset", "presets_dir", "save_user_preset",
+           "load_user_presets"]
+
+
+@dataclass(frozen=True)
+class DetectorPreset:
+    """A detector's chain parameters, measured at ``fps`` frames per second."""
+
+    name: str
+    p_s2s: float
+    p_u2s: float
+    fps: float
+    source: str
+
+    @property
+    def p_s(self) -> float:
+        return stationary_p_s(self.p_s2s, self.p_u2s)
+
+
+_SRC = "elcymon/track-detections@177abd84 TPandFN_probability_means_nafilter_0.csv"
+
+# name -> (P_s2s, P_u2s) at 50 fps, then at 1 fps (values copied with full precision).
+_MEASURED = {
+    "mSSD-124": ((0.7896034485756342, 0.12926699432582647), (0.4820078546882671, 0.3827085817144729)),
+    "mSSD-220": ((0.8557869930679858, 0.2567338738227998), (0.6352391472052741, 0.4915871847020592)),
+    "yolov3-tiny-128": ((0.4358072959289979, 0.022416734766145325), (0.1300441826215022, 0.13099100621191936)),
+    "yolov3-tiny-224": ((0.5462339420347359, 0.0563296468091533), (0.20370643102601874, 0.1982525656310634)),
+}
+
+PRESETS: dict[str, DetectorPreset] = {}
+for _name, ((_s50, _u50), (_s1, _u1)) in _MEASURED.items():
+    PRESETS[f"{_name}@50fps"] = DetectorPreset(f"{_name}@50fps", _s50, _u50, 50.0, _SRC + " (50fps)")
+    PRESETS[f"{_name}@1fps"] = DetectorPreset(f"{_name}@1fps", _s1, _u1, 1.0, _SRC + " (1fps)")
+PRESETS["perfect"] = DetectorPreset("perfect", 1.0, 1.0, 40.0, "P_u2s = P_s2s = 1 (SPEC §3)")
+
+
+def register_preset(preset: DetectorPreset) -> None:
+    """Add a preset (e.g. one fitted by ``swarmforage vision fit``) for this process."""
+    PRESETS[preset.name] = preset
+
+
+def get_preset(name: str) -> DetectorPreset:
+    """A preset by name; presets saved by ``swarmforage vision fit --save-preset`` are found too."""
+    if name not in PRESETS:
+        for p in load_user_presets():
+            PRESETS.setdefault(p.name, p)
+    if name not in PRESETS:
+        raise ConfigError("vision preset", name, "must be one of " + ", ".join(sorted(PRESETS)))
+    return PRESETS[name]
+
 
 #: Built-in names (a user preset may not shadow them: built-ins are looked up first).
 _BUILTIN_NAMES = frozenset(PRESETS)

@@ -19,10 +19,47 @@ pyplot, so they are headless whatever matplotlib backend is active, and importin
 changes nothing (not even the backend).
 """
 
-from ..recording import record
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from ..config import ConfigError, SimConfig
+from ..recording import check_writable, save
 from .animate import AnimationInfo, animate
 from .player import write_player
 from .scene import draw_frame
 from .world_plot import plot_world, save_world
 
+if TYPE_CHECKING:  # pragma: no cover
+    from ..result import RunResult
+
 __all__ = ["record", "animate", "AnimationInfo", "draw_frame", "plot_world", "save_world", "write_player"]
+
+
+def record(config: SimConfig, seed: int, path: str | os.PathLike, every: float = 0.5) -> "RunResult":
+    """Run ``simulate(config, seed, record_every=every)`` and save its recording to ``path``.
+
+    Here rather than in :mod:`swarmforage.recording`, which the simulation itself imports (a
+    recording is a run's frames; this runs a simulation, one layer up: docs/architecture.md).
+
+    Parameters
+    ----------
+    config, seed : as for :func:`swarmforage.simulate`.
+    path : the ``.npz`` file to write (checked before the run starts).
+    every : s of simulated time between snapshots.
+
+    Returns
+    -------
+    RunResult
+        The run's result; ``result.recording`` is what was saved.
+    """
+    check_writable(Path(path), "recording file")
+    from ..simulation import simulate  # lazy: the kernel compiles on first use
+
+    result = simulate(config, seed, record_every=every)
+    if result.recording is None:  # pragma: no cover - simulate records whenever record_every > 0
+        raise ConfigError("record_every", every, "must be > 0 to record snapshots")
+    save(result.recording, path)
+    return result

@@ -120,7 +120,7 @@ class ReplayCache:
         """The replay of ``run`` (from the cache when there)."""
         import time
 
-        from .. import simulate
+        from ..simulation import simulate
 
         with self._guard:
             if run.run_key in self._done:
