@@ -11,6 +11,7 @@ import pytest
 
 from swarmforage import config as cfgmod
 from swarmforage.config import ConfigError, SimConfig, added_field
+from swarmforage.core.registry import CONTROLLERS
 from swarmforage.experiments.base import config_key, run_seed
 
 # Keys of today's configurations, computed on 342f55a (before the redesign) with
@@ -46,15 +47,16 @@ def test_adding_a_defaulted_field_moves_no_key(section, monkeypatch):
         return dataclasses.make_dataclass(old.__name__, [("brand_new", float, added_field(1.5))], bases=(old,),
                                           frozen=True)
 
-    grown = grow(cfgmod._SECTIONS[section])
-    monkeypatch.setitem(cfgmod._SECTIONS, section, grown)
-    if section == "controller":  # each built-in has its own class: grow every one
-        for kind in cfgmod.CONTROLLERS:
-            monkeypatch.setitem(cfgmod.CONTROLLER_CONFIGS, kind,
-                                grown if kind == "repatt" else grow(cfgmod.BUILTIN_CONTROLLER_CONFIGS[kind]))
+    if section == "controller":  # each built-in has its own class, found through the registry: grow every one
+        grown_kinds = {kind: grow(cfgmod.controller_config_class(kind)) for kind in CONTROLLERS.built_in}
+        for kind, klass in grown_kinds.items():
+            monkeypatch.setitem(CONTROLLERS._configs, kind, klass)
+    else:
+        grown = grow(cfgmod._SECTIONS[section])
+        monkeypatch.setitem(cfgmod._SECTIONS, section, grown)
     rebuilt = [SimConfig.from_dict(d) for d in existing]
     assert all(isinstance(getattr(c, section), grown if section != "controller"
-                          else cfgmod.CONTROLLER_CONFIGS[c.controller.kind]) for c in rebuilt)
+                          else grown_kinds[c.controller.kind]) for c in rebuilt)
     assert all(hasattr(getattr(c, section), "brand_new") for c in rebuilt)
     after = [(c.key(), run_seed("exp", config_key(c.to_json()), 0)) for c in rebuilt]
     assert after == before

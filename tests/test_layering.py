@@ -36,9 +36,6 @@ ALLOWED: dict[tuple[str, str], str] = {
     # ``_repr_html_`` on the object, so the record (layer 6) reaches its view (viz.player, which
     # loads recordings) inside that method only, as pandas' DataFrame does for its HTML.
     ("swarmforage.recording", "swarmforage.viz.player"): "notebook display of a Recording",
-    # config finds registered controllers (and loads those of $SWARMFORAGE_CONTROLLERS) through
-    # the controllers package; the registry in core replaces this edge (issue 22 item 1).
-    ("swarmforage.config", "swarmforage.controllers"): "controller kinds, until core.registry",
 }
 
 

@@ -27,10 +27,16 @@ default is therefore a key change and must never be done; give the field a new n
 A registered controller's section holds its ``kind`` and its own fields only, so registering
 one moves no other configuration's key.
 
+Plug-in kinds. ``controller.kind``, ``comm.noise_form`` and ``vision.detector`` are checked
+against the registries of :mod:`swarmforage.core.registry`; this module imports neither the
+controllers nor the models and registers nothing. A controller section is an instance of its
+kind's config class (:func:`controller_config_class`); the built-ins' classes live beside their
+controllers, in the numba-free ``controllers/repatt_config.py``, ``random_walk_config.py`` and
+``route_config.py`` (``config.RepAttConfig`` etc. still resolve, through the registry).
+
 Legacy serialisation of the built-in controllers. RepAtt, Random Walk and route following
-each have their own class with their own fields (:class:`RepAttConfig`,
-:class:`RandomWalkConfig`, :class:`RouteConfig`, all with the committed-motion fields of
-:class:`CommittedMotionConfig`). Keys were made when they shared one class, so their sections
+each have their own class with their own fields (``RepAttConfig``, ``RandomWalkConfig``,
+``RouteConfig``, all with the committed-motion fields of :class:`CommittedMotionConfig`). Keys were made when they shared one class, so their sections
 serialise that class's field set, :data:`LEGACY_CONTROLLER_FIELDS`: a field of the set that a
 built-in does not own is a *legacy field* — accepted and checked on input, kept apart in the
 section's ``legacy`` tuple (values that differ from the old default), ignored by the
@@ -58,6 +64,7 @@ from typing import Any
 import tomli_w
 
 from .core.errors import ConfigError
+from .core.registry import CONTROLLERS as _CONTROLLERS, DETECTORS as _DETECTORS, NOISE_FORMS as _NOISE_FORMS
 
 __all__ = [
     "ConfigError",
@@ -82,18 +89,20 @@ __all__ = [
     "format_comm",
     "profile_defaults",
     "added_field",
-    "register_controller_config",
     "controller_config_class",
-    "register_detector_config",
     "stationary_p_s",
+    "MOTION_FIELDS",
+    "check_number",
+    "check_int",
+    "check_choice",
+    "check_bool",
 ]
 
 
 PROFILES = ("paper", "original")
-CONTROLLERS = ("rw", "repatt", "alns")
+CONTROLLERS = ("rw", "repatt", "alns")  # the built-in kinds (the registry: core.registry.CONTROLLERS)
 BROADCAST_RULES = ("paper", "original")
 ESCAPE_RUNS = ("every_bump", "homing_or_abandon")
-NOISE_FORMS: tuple[str, ...] = ("paper", "original")
 VISION_RATES_HZ = (40.0, 20.0, 10.0, 8.0, 5.0, 4.0, 2.0, 1.0)
 
 
@@ -379,6 +388,11 @@ def _controller_value(name: str, value: Any, values: dict[str, Any]) -> Any:
     raise ConfigError(f, value, "is not a field of a built-in controller")
 
 
+#: The fields of :class:`CommittedMotionConfig`, the engine's committed-motion settings; a
+#: controller record names those its section sets (``Controller.committed_motion``).
+MOTION_FIELDS: tuple[str, ...] = ("pick_time", "escape_min", "escape_max", "escape_run", "abandon_prob")
+
+
 @dataclass(frozen=True)
 class CommittedMotionConfig:
     """The fields of the engine's committed motions that every built-in controller has (SPEC §5.1).
@@ -412,62 +426,6 @@ class CommittedMotionConfig:
             legacy[name] = _controller_value(name, value, legacy)
         # kept sorted, and only where they differ from the legacy default: equal sections compare equal
         _set(self, "legacy", tuple(sorted((k, v) for k, v in legacy.items() if v != LEGACY_CONTROLLER_FIELDS[k])))
-
-
-@dataclass(frozen=True)
-class RepAttConfig(CommittedMotionConfig):
-    """RepAtt, Algorithm 1 of the study (SPEC §5): ``P_t = min(1, P_b · G_r · G_a)``.
-
-    ``G_r ∈ {r_m, 1, 1/r_d}``, ``G_a ∈ {1/a_d, 1, a_m}`` by the sign of the last change of the
-    filtered repulsion and attraction; ``base_tumble`` is ``P_b`` per 25 ms step; tumble angles
-    ``N(tumble_mean_deg, tumble_std_deg)``; ``broadcast_rule`` who broadcasts what (§9).
-    """
-
-    kind: str = "repatt"
-    a_m: float = 4.0
-    a_d: float = 100.0
-    r_m: float = 1.0
-    r_d: float = 10.0
-    base_tumble: float = 0.0025  # P_b per 25 ms step
-    tumble_mean_deg: float = 180.0
-    tumble_std_deg: float = 90.0
-    broadcast_rule: str = "paper"
-    home_when_none_left: bool = False
-
-    @property
-    def gains(self) -> str:
-        """The gains in the study's notation, e.g. ``A4m100d-R1m10d``."""
-        return format_gains(self.a_m, self.a_d, self.r_m, self.r_d)
-
-
-@dataclass(frozen=True)
-class RandomWalkConfig(CommittedMotionConfig):
-    """Random Walk (SPEC §5): silent, tumbling with the base probability ``P_b`` per step."""
-
-    kind: str = "rw"
-    base_tumble: float = 0.0025  # P_b per 25 ms step
-    tumble_mean_deg: float = 180.0
-    tumble_std_deg: float = 90.0
-    home_when_none_left: bool = False
-
-
-@dataclass(frozen=True)
-class RouteConfig(CommittedMotionConfig):
-    """Route following of the centralised ALNS plan (SPEC §7): its planner's settings.
-
-    ``plan_targets`` targets the plan collects (``None``: the run's stopping count),
-    ``plan_iterations`` ALNS iterations, ``plan_seed`` the planner's own seed (plans are
-    cached per world, robots, k and seed).
-    """
-
-    kind: str = "alns"
-    plan_targets: int | None = None
-    plan_iterations: int = 25_000
-    plan_seed: int = 0
-
-
-#: The built-in controllers' config classes, by kind.
-BUILTIN_CONTROLLER_CONFIGS: dict[str, type] = {"repatt": RepAttConfig, "rw": RandomWalkConfig, "alns": RouteConfig}
 
 
 def ControllerConfig(kind: str = "repatt", **values: Any):  # noqa: N802 - the pre-redesign constructor's name
@@ -521,7 +479,8 @@ class CommConfig:
         _set(self, "Ae", _check_number("comm.Ae", self.Ae, 0.0))
         _set(self, "alpha", _check_number("comm.alpha", self.alpha, 0.0))
         _set(self, "noise_rel_std", _check_number("comm.noise_rel_std", self.noise_rel_std, 0.0, 1e3))
-        _check_choice("comm.noise_form", self.noise_form, NOISE_FORMS)
+        if not isinstance(self.noise_form, str) or self.noise_form not in _NOISE_FORMS:
+            raise ConfigError("comm.noise_form", self.noise_form, _NOISE_FORMS.allowed())
         _set(self, "orig_noise_mean", _check_number("comm.orig_noise_mean", self.orig_noise_mean, 0.0))
         _set(self, "orig_noise_std", _check_number("comm.orig_noise_std", self.orig_noise_std, 0.0))
 
@@ -579,24 +538,9 @@ def stationary_p_s(p_s2s: float, p_u2s: float) -> float:
     return 1.0 if den == 0.0 else p_u2s / den
 
 
-#: detector model name -> the dataclass of its own fields (``None``: none beyond ``p_s2s``/``p_u2s``).
-#: :func:`swarmforage.models.vision.register_detector` adds entries (:func:`register_detector_config`).
-DETECTOR_CONFIGS: dict[str, type | None] = {"markov": None}
-
-
-def register_detector_config(name: str, config_class: type | None) -> None:
-    """Make ``name`` a valid ``vision.detector`` whose ``detector_params`` are a ``config_class``."""
-    if not isinstance(name, str) or not re.match(r"^[A-Za-z][A-Za-z0-9_-]*$", name):
-        raise ConfigError("vision.detector", name, "a detector name must be letters, digits, '-' or '_'")
-    if name == "markov":
-        raise ConfigError("vision.detector", name, "is the built-in detector; choose another name")
-    DETECTOR_CONFIGS[name] = config_class
-
-
 def _check_detector(vision) -> None:
     """``vision.detector`` is registered and ``detector_params`` are its own fields (built into its dataclass)."""
-    _check_choice("vision.detector", vision.detector, tuple(DETECTOR_CONFIGS))
-    klass = DETECTOR_CONFIGS[vision.detector]
+    klass = _DETECTORS.config(vision.detector)  # a ConfigError naming the registered models if unknown
     given = vision.detector_params
     if klass is None:
         if given not in (None, {}):
@@ -660,56 +604,37 @@ def check_vision_steps(vision: "VisionConfig", run: RunLimits) -> None:
 
 
 # --------------------------------------------------------------------------- the whole
-_SECTIONS = {
+_SECTIONS: dict[str, type | None] = {
     "world": WorldConfig,
     "swarm": SwarmConfig,
-    "controller": RepAttConfig,  # the default kind's; the section's class follows its kind
+    "controller": None,  # the class of the section's kind (controller_config_class)
     "comm": CommConfig,
     "vision": VisionConfig,
     "run": RunLimits,
 }
 
 
-#: controller kind -> its config dataclass: the built-ins' own classes; registered
-#: controllers add theirs (:func:`register_controller_config`, called by
-#: ``swarmforage.register_controller``).
-CONTROLLER_CONFIGS: dict[str, type] = dict(BUILTIN_CONTROLLER_CONFIGS)
-
-
-def register_controller_config(kind: str, config_class: type) -> None:
-    """Make ``kind`` a valid ``controller.kind`` whose section is an instance of ``config_class``."""
-    if not isinstance(kind, str) or not re.match(r"^[A-Za-z][A-Za-z0-9_-]*$", kind):
-        raise ConfigError("controller.kind", kind, "a controller name must be letters, digits, '-' or '_'")
-    names = {f.name for f in fields(config_class)}
-    kind_field = next((f for f in fields(config_class) if f.name == "kind"), None)
-    if kind_field is None or kind_field.default != kind:
-        raise ConfigError(f"{config_class.__name__}.kind", kind_field.default if kind_field else None,
-                          f"a controller config needs a field kind: str = {kind!r}")
-    if kind in CONTROLLERS and config_class is not BUILTIN_CONTROLLER_CONFIGS[kind]:
-        raise ConfigError("controller.kind", kind, "is a built-in controller; choose another name")
-    del names
-    CONTROLLER_CONFIGS[kind] = config_class
-
-
 def controller_config_class(kind: Any) -> type:
-    """The config class of controller ``kind`` (registered controllers named in $SWARMFORAGE_CONTROLLERS are loaded)."""
-    if isinstance(kind, str) and kind not in CONTROLLER_CONFIGS:
-        import os
+    """The config class of controller ``kind``, from the controller registry (``core.registry.CONTROLLERS``:
+    the built-ins' numba-free config modules, registered controllers, and those listed in
+    ``$SWARMFORAGE_CONTROLLERS``, loaded on a miss); a ConfigError naming the kinds if unknown."""
+    klass = _CONTROLLERS.config(kind)
+    assert klass is not None  # a controller record always has a config class
+    return klass
 
-        if os.environ.get("SWARMFORAGE_CONTROLLERS"):
-            from .controllers import load_controllers_from_env
 
-            load_controllers_from_env()
-    if not isinstance(kind, str) or kind not in CONTROLLER_CONFIGS:
-        raise ConfigError("controller.kind", kind, "must be one of " + ", ".join(CONTROLLER_CONFIGS))
-    return CONTROLLER_CONFIGS[kind]
+def _default_controller():
+    """The default section: the default kind's (``repatt``) class with its defaults."""
+    return controller_config_class("repatt")()
 
 
 def _section_class(name: str, values: dict[str, Any]) -> type:
     """The dataclass of section ``name`` (for ``controller``: the class of its ``kind``)."""
     if name == "controller":
         return controller_config_class(values.get("kind", "repatt"))
-    return _SECTIONS[name]
+    klass = _SECTIONS[name]
+    assert klass is not None
+    return klass
 
 
 def _accepted_fields(klass: type) -> set[str]:
@@ -767,7 +692,7 @@ class SimConfig:
 
     world: WorldConfig = field(default_factory=WorldConfig)
     swarm: SwarmConfig = field(default_factory=SwarmConfig)
-    controller: Any = field(default_factory=RepAttConfig)  # the class of its kind (CONTROLLER_CONFIGS)
+    controller: Any = field(default_factory=_default_controller)  # the class of its kind (controller_config_class)
     comm: CommConfig = field(default_factory=CommConfig)
     vision: VisionConfig = field(default_factory=VisionConfig)
     run: RunLimits = field(default_factory=RunLimits)
@@ -908,3 +833,27 @@ class SimConfig:
         if self.controller.kind == "repatt":
             return f"repatt {self.controller.gains} {self.comm.notation}"
         return self.controller.kind
+
+
+# --------------------------------------------------------------------------- names kept importable here
+#: The field checks, for the config classes of controllers and other plug-ins: each returns the
+#: checked value or raises a ConfigError naming the field, the value and what is allowed.
+check_number, check_int, check_choice, check_bool = _check_number, _check_int, _check_choice, _check_bool
+
+_BUILT_IN_CONFIGS = {"RepAttConfig": "repatt", "RandomWalkConfig": "rw", "RouteConfig": "alns"}
+
+
+def __getattr__(name: str) -> Any:
+    """The names this module had before the registry: the built-in controllers' config classes
+    (now beside their controllers, found through the registry) and views of the registries."""
+    if name in _BUILT_IN_CONFIGS:
+        return controller_config_class(_BUILT_IN_CONFIGS[name])
+    if name == "BUILTIN_CONTROLLER_CONFIGS":
+        return {kind: controller_config_class(kind) for kind in _CONTROLLERS.built_in}
+    if name == "CONTROLLER_CONFIGS":  # kind -> config class, of every kind known now
+        return {kind: controller_config_class(kind) for kind in _CONTROLLERS}
+    if name == "DETECTOR_CONFIGS":
+        return {d: _DETECTORS.config(d) for d in _DETECTORS}
+    if name == "NOISE_FORMS":
+        return tuple(_NOISE_FORMS)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -65,7 +65,7 @@ class NumbaRun:
         self.config = config
         self.seed = seed
         self.controller = controller
-        self.pr = build_params(config, seed)
+        self.pr = build_params(config, seed, controller.committed_motion)
         self.st = initial_state(config, self.pr)
         self.cp = controller.params(config, prepared)
         self.cs = controller.state(config, self.cp, self.pr.world.n, self.pr.world.T)

@@ -71,6 +71,10 @@ class Controller(CompiledIdentities):
     uses_sound : the engine computes broadcasts, sound sums and the filter only if true.
     uses_vision : the engine updates the seen sets only if true.
     may_abandon : an acquiring robot may give up its target after a bump (original profile).
+    committed_motion : the fields of its config section that set the engine's committed motions
+        (of ``config.MOTION_FIELDS``: ``pick_time``, ``escape_min``, ``escape_max``, ``escape_run``,
+        ``abandon_prob``); the others keep :class:`~swarmforage.config.CommittedMotionConfig`'s
+        defaults for the profile. The built-ins name all five; default: none.
     label : ``label(config) -> str``, a short human label (default: the name).
     """
 
@@ -85,6 +89,7 @@ class Controller(CompiledIdentities):
     uses_sound: bool = False
     uses_vision: bool = True
     may_abandon: bool = True
+    committed_motion: tuple[str, ...] = ()
     label: Callable[..., str] | None = None
     source: str | None = field(default=None, compare=False)  # "path.py:NAME" or "module:NAME" it was loaded from
 

@@ -11,11 +11,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..config import RandomWalkConfig
+from ..config import MOTION_FIELDS
 from ..core.jit import kernel_jit
 from ..modes import SEARCH
 from .base import Controller, home_or_acquire, tumble
 from .repatt import TumbleState
+from .random_walk_config import RandomWalkConfig
 
 
 class RandomWalkParams(NamedTuple):
@@ -48,4 +49,5 @@ def decide(i, k_step, st, pr, cs, cp):
 
 
 CONTROLLER = Controller(name="rw", config=RandomWalkConfig, params=params, state=state, decide=decide,
-                        label=lambda config: "rw")
+                        label=lambda config: "rw",
+                        committed_motion=MOTION_FIELDS)

@@ -14,10 +14,11 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..config import RepAttConfig
+from ..config import MOTION_FIELDS
 from ..core.jit import kernel_jit
 from ..modes import ATTRACTION, AVOID, HOME, PARKED, PICK, REPULSION, SEARCH, SILENT
 from .base import Controller, home_or_acquire, tumble
+from .repatt_config import RepAttConfig
 
 RULE_PAPER, RULE_ORIGINAL = 0, 1
 
@@ -128,4 +129,5 @@ def label(config) -> str:
 
 
 CONTROLLER = Controller(name="repatt", config=RepAttConfig, params=params, state=state, decide=decide,
-                        broadcast=broadcast, uses_sound=True, label=label)
+                        broadcast=broadcast, uses_sound=True, label=label,
+                        committed_motion=MOTION_FIELDS)

@@ -12,10 +12,11 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..config import RouteConfig
+from ..config import MOTION_FIELDS
 from ..core.jit import kernel_jit
 from ..modes import ACQUIRE, GOAL_NEST, HOLD, HOME, PARKED
 from .base import Controller, at_home, deliver
+from .route_config import RouteConfig
 
 NEST_STOP = -1  # route entry: go to the nest
 ROUTE_END = -2  # route entry: plan finished
@@ -87,4 +88,5 @@ def picked(i, t, st, pr, cs, cp):
 
 CONTROLLER = Controller(name="alns", config=RouteConfig, params=params, state=state, decide=decide,
                         picked=picked, prepare=prepare, uses_vision=False, may_abandon=False,
-                        label=lambda config: "alns")
+                        label=lambda config: "alns",
+                        committed_motion=MOTION_FIELDS)

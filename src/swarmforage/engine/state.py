@@ -163,27 +163,27 @@ class State(NamedTuple):
     work: Work
 
 
-def engine_behaviour(config: SimConfig) -> dict:
+def engine_behaviour(config: SimConfig, committed_motion: tuple[str, ...]) -> dict:
     """The committed-motion settings the engine's phases use (pick stop, escape run).
 
-    They are fields of the built-in controllers' section (where the study puts them); a
-    registered controller may declare fields of the same names, else the defaults apply.
+    ``committed_motion`` names the fields of the controller's section that set them (the
+    controller record's ``committed_motion``: the built-ins, where the study puts them,
+    declare all five); the others are the profile's defaults.
     """
-    from ..config import CommittedMotionConfig
+    from ..config import MOTION_FIELDS, CommittedMotionConfig
 
     base = CommittedMotionConfig(escape_run="homing_or_abandon" if config.profile == "original" else "every_bump")
-    c = config.controller
-    return {k: getattr(c, k, getattr(base, k))
-            for k in ("pick_time", "escape_min", "escape_max", "escape_run", "abandon_prob")}
+    section = config.controller
+    return {k: getattr(section if k in committed_motion else base, k) for k in MOTION_FIELDS}
 
 
-def build_params(config: SimConfig, seed: int) -> Params:
+def build_params(config: SimConfig, seed: int, committed_motion: tuple[str, ...]) -> Params:
     """Flatten a validated config into the engine's parameter records (the controller's are its own)."""
     from ..models.noise import noise_form
     from ..models.vision import detector_model
 
     w, sw, cm, v, run = config.world, config.swarm, config.comm, config.vision, config.run
-    b = engine_behaviour(config)
+    b = engine_behaviour(config, committed_motion)
     targets = np.ascontiguousarray(resolve_targets(w), dtype=np.float64)
     T = targets.shape[0]
     side = w.arena_side

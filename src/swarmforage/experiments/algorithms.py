@@ -18,7 +18,8 @@ from __future__ import annotations
 import re
 from typing import Any
 
-from ..config import CONTROLLER_CONFIGS, CONTROLLERS, ConfigError, SimConfig, format_comm, parse_gains
+from ..config import CONTROLLERS, ConfigError, SimConfig, format_comm, parse_gains
+from ..core.registry import CONTROLLERS as CONTROLLER_CONFIGS  # kind -> Controller, its names are the kinds
 
 __all__ = ["BEST_GAINS", "RW_GAINS", "STUDY_ALGORITHMS", "algorithm_overrides", "apply_algorithm",
            "display_name", "algorithm_order", "comm_label"]

@@ -33,6 +33,7 @@ from typing import Callable
 
 from ..core.errors import ConfigError
 from ..core.jit import CompiledIdentities, digest, kernel_jit
+from ..core.registry import NOISE_FORMS as _REGISTRY
 from .comm import term_variance_original
 
 __all__ = ["NoiseForm", "NOISE_FORMS", "BUILT_IN", "register_noise_form", "noise_form"]
@@ -87,29 +88,22 @@ def original_variance(k_step, xy, bcast, V, comm, W):
         W[:, :] = 0.0
 
 
-NOISE_FORMS: dict[str, NoiseForm] = {
-    "paper": NoiseForm("paper", lambda c: ((c.noise_rel_std * c.noise) ** 2,), paper_variance),
-    "original": NoiseForm("original", lambda c: (c.noise, c.orig_noise_mean, c.orig_noise_std), original_variance),
-}
+PAPER = NoiseForm("paper", lambda c: ((c.noise_rel_std * c.noise) ** 2,), paper_variance)
+ORIGINAL = NoiseForm("original", lambda c: (c.noise, c.orig_noise_mean, c.orig_noise_std), original_variance)
+
+#: name -> noise form: the registry of :mod:`swarmforage.core.registry` (``paper`` and
+#: ``original`` built in, declared there as ``PAPER`` and ``ORIGINAL`` of this module).
+NOISE_FORMS = _REGISTRY
 #: The built-in forms' names.
-BUILT_IN: tuple[str, ...] = tuple(NOISE_FORMS)
+BUILT_IN: tuple[str, ...] = NOISE_FORMS.built_in
 
 
 def register_noise_form(form: NoiseForm) -> None:
     """Add a noise form for this process (its name becomes a valid ``comm.noise_form``); a built-in
-    form's name is refused (the study's runs depend on them)."""
-    from .. import config
-
-    if not isinstance(form, NoiseForm):
-        raise ConfigError("noise form", type(form).__name__, "must be a swarmforage.models.noise.NoiseForm")
-    if form.name in BUILT_IN and NOISE_FORMS[form.name] is not form:
-        raise ConfigError("comm.noise_form", form.name, "is a built-in noise form; choose another name")
-    NOISE_FORMS[form.name] = form
-    if form.name not in config.NOISE_FORMS:
-        config.NOISE_FORMS = config.NOISE_FORMS + (form.name,)
+    form's name is refused (the study's runs depend on them). Checks: :mod:`swarmforage.core.registry`."""
+    NOISE_FORMS.register(form)
 
 
 def noise_form(name: str) -> NoiseForm:
-    if name not in NOISE_FORMS:
-        raise ConfigError("comm.noise_form", name, "must be one of " + ", ".join(NOISE_FORMS))
-    return NOISE_FORMS[name]
+    """The registered noise form ``name`` (a ConfigError naming the registered ones if unknown)."""
+    return NOISE_FORMS.get(name)

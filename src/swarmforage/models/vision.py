@@ -27,6 +27,7 @@ from typing import Callable
 from ..config import stationary_p_s
 from ..core import rng
 from ..core.jit import CompiledIdentities, kernel_jit
+from ..core.registry import DETECTORS as _REGISTRY
 from .vision_presets_store import PRESETS, DetectorPreset, get_preset, register_preset
 
 __all__ = ["DetectorPreset", "PRESETS", "stationary_p_s", "chain_next", "get_preset", "register_preset",
@@ -99,25 +100,21 @@ class DetectorModel(CompiledIdentities):
         return of(self.detect)
 
 
-#: name -> detector model; ``markov`` (the study's chain) is the default.
-DETECTORS: dict[str, DetectorModel] = {
-    "markov": DetectorModel("markov", _markov_params, markov_detect, _markov_draws),
-}
+MARKOV = DetectorModel("markov", _markov_params, markov_detect, _markov_draws)
+
+#: name -> detector model: the registry of :mod:`swarmforage.core.registry`; ``markov`` (the
+#: study's chain, declared there as ``MARKOV`` of this module) is the default.
+DETECTORS = _REGISTRY
 #: The built-in models' names.
-BUILT_IN: tuple[str, ...] = tuple(DETECTORS)
+BUILT_IN: tuple[str, ...] = DETECTORS.built_in
 
 
 def register_detector(model: DetectorModel) -> None:
-    """Add a detector model for this process: its name becomes a valid ``vision.detector``."""
-    from ..config import register_detector_config
-
-    register_detector_config(model.name, model.config)
-    DETECTORS[model.name] = model
+    """Add a detector model for this process: its name becomes a valid ``vision.detector`` (checks:
+    :mod:`swarmforage.core.registry`; the built-in name ``markov`` is refused)."""
+    DETECTORS.register(model)
 
 
 def detector_model(name: str) -> DetectorModel:
-    if name not in DETECTORS:
-        from ..core.errors import ConfigError
-
-        raise ConfigError("vision.detector", name, "must be one of " + ", ".join(DETECTORS))
-    return DETECTORS[name]
+    """The registered detector model ``name`` (a ConfigError naming the registered ones if unknown)."""
+    return DETECTORS.get(name)
