@@ -30,10 +30,10 @@ def test_every_kind_has_the_same_checks(registry: Registry):
     with pytest.raises(ConfigError, match=f"{registry.kind} = 'str': must be a swarmforage"):
         registry.register("not a record")
     with pytest.raises(ConfigError, match=rf"{registry.field} = 'nope': must be one of {', '.join(registry.built_in)}"):
-        registry.get("nope")
+        registry.lookup("nope")
     with pytest.raises(ConfigError, match=f"{registry.field} = 3"):
-        registry.get(3)
-    assert registry.get("nope", None) is None
+        registry.lookup(3)
+    assert registry.get("nope") is None  # the mapping's get: nothing loaded, no error
     name = registry.built_in[0]
     record = registry[name]
     assert registry.register(record) is record  # the built-in itself may be registered again

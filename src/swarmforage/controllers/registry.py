@@ -58,7 +58,7 @@ def _source_of(controller: Controller) -> str | None:
 def get_controller(kind: str) -> Controller:
     """The registered controller of ``kind`` (those of ``$SWARMFORAGE_CONTROLLERS`` loaded first); a
     ConfigError naming the registered kinds if there is none."""
-    return CONTROLLERS.get(kind)
+    return CONTROLLERS.lookup(kind)
 
 
 def load_controller(spec: str) -> Controller:

@@ -8,7 +8,7 @@ A :class:`Registry` maps a name (the value of a configuration field: ``controlle
   digits, ``-`` and ``_``; its ``config`` (the dataclass of its own fields, if it has one) must
   be a dataclass, and one with a field ``kind`` must default it to the record's name;
 - a built-in name is protected: only the built-in record itself may be registered under it;
-- a lookup of an unknown name is a :class:`~swarmforage.core.errors.ConfigError` naming the
+- a lookup (:meth:`Registry.lookup`) of an unknown name is a :class:`~swarmforage.core.errors.ConfigError` naming the
   field, the value and every allowed name;
 - :meth:`Registry.key` identifies a record by its name and, where it has one, its code identity
   (:class:`~swarmforage.core.jit.CompiledIdentities`), so a record registered again with other
@@ -107,14 +107,13 @@ class Registry(Mapping):
         """``"must be one of a, b, c"``, the allowed names of an error message."""
         return "must be one of " + ", ".join(self._names)
 
-    def get(self, name: Any, default: Any = ConfigError) -> Any:
+    def lookup(self, name: Any) -> Any:
         """The record of ``name`` (sources in ``env`` loaded first if it is unknown), else a
-        :class:`ConfigError` naming the allowed names (or ``default`` when one is given)."""
+        :class:`ConfigError` naming the field, the value and the allowed names. (``get`` is the
+        mapping's: ``None`` for a name not registered, nothing loaded.)"""
         if isinstance(name, str) and name not in self:
             self.load_env()
         if not isinstance(name, str) or name not in self:
-            if default is not ConfigError:
-                return default
             raise ConfigError(self.field, name, self.allowed())
         return self[name]
 
@@ -125,12 +124,12 @@ class Registry(Mapping):
             if isinstance(self._configs[name], str):
                 self._configs[name] = by_path(self._configs[name])
             return self._configs[name]
-        return getattr(self.get(name), "config", None)
+        return getattr(self.lookup(name), "config", None)
 
     def key(self, name: str) -> str:
         """``name``, then ``@`` and the record's code identity where it has one: two records of one
         name with other code have other keys."""
-        identity = getattr(self.get(name), "identity", None)
+        identity = getattr(self.lookup(name), "identity", None)
         return name if identity is None else f"{name}@{identity}"
 
     # -- adding ---------------------------------------------------------------

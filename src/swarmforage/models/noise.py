@@ -106,4 +106,4 @@ def register_noise_form(form: NoiseForm) -> None:
 
 def noise_form(name: str) -> NoiseForm:
     """The registered noise form ``name`` (a ConfigError naming the registered ones if unknown)."""
-    return NOISE_FORMS.get(name)
+    return NOISE_FORMS.lookup(name)

@@ -117,4 +117,4 @@ def register_detector(model: DetectorModel) -> None:
 
 def detector_model(name: str) -> DetectorModel:
     """The registered detector model ``name`` (a ConfigError naming the registered ones if unknown)."""
-    return DETECTORS.get(name)
+    return DETECTORS.lookup(name)
