@@ -1,11 +1,12 @@
-# swarmforage: `make demo` runs the main job, `make test` type-checks src/ (mypy) and runs the tests.
+# swarmforage: `make demo` runs the main job, `make test` type-checks src/ (mypy) and runs the tests,
+# `make test-fast` the tests not marked slow.
 # Both create and use the project's virtual environment (.venv) by themselves.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install demo test bench clean
+.PHONY: install demo test test-fast bench clean
 
 install: $(STAMP)
 
@@ -21,6 +22,10 @@ demo: install
 test: install
 	$(BIN)/mypy src
 	$(BIN)/python -m pytest -q
+
+# the quick subset (< 2 min on a warm numba cache): everything but the tests marked slow (tests/conftest.py)
+test-fast: install
+	$(BIN)/python -m pytest -q -m "not slow"
 
 bench: install
 	$(BIN)/swarmforage bench

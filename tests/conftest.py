@@ -13,3 +13,26 @@ def _isolated_user_dirs(tmp_path_factory):
     mp.setenv("SWARMFORAGE_HOME", str(base / "home"))
     yield
     mp.undo()
+
+
+#: Test modules left out by ``pytest -m "not slow"`` (``make test-fast``): those that compile
+#: engines for many configurations or controllers, run statistical or full-length simulations,
+#: or drive other processes (the CLI, sweeps' workers, Dask, notebooks, browsers). A test of
+#: another module may also be marked ``@pytest.mark.slow`` on its own.
+SLOW_MODULES = frozenset({
+    "test_batch", "test_cli_experiments", "test_cli_run", "test_cli_viz", "test_collect", "test_collect_ledger",
+    "test_controllers", "test_controllers_routes", "test_determinism", "test_engine_invariants",
+    "test_engine_neighbours", "test_engine_reference", "test_engine_statistics", "test_envs",
+    "test_example_sweep_notebook", "test_executors", "test_experiments_claims", "test_experiments_figures",
+    "test_experiments_vision_1d", "test_packaging", "test_planning_alns", "test_planning_cli", "test_plugins",
+    "test_recording", "test_reliability_dask", "test_reliability_errors", "test_reliability_fits",
+    "test_reliability_fuzz", "test_reliability_plans", "test_reliability_shutdown", "test_reliability_writes",
+    "test_simulation_steps", "test_viz_animate", "test_viz_browser", "test_viz_notebook", "test_viz_player",
+    "test_viz_server",
+})
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if item.module is not None and item.module.__name__.rpartition(".")[2] in SLOW_MODULES:
+            item.add_marker(pytest.mark.slow)

@@ -27,9 +27,11 @@ def check_invariants(st, pr, prev_picked, prev_times, t_now):
     d = np.hypot(x[:, None] - x[None, :], y[:, None] - y[None, :])
     np.fill_diagonal(d, np.inf)
     assert d.min() >= 2 * r - OVERLAP_TOL, f"overlap {2 * r - d.min():.3g} m"
-    # targets conserved; picked never reverts; pick times fixed once set and not in the future
+    # targets conserved (each one picked by one robot or by none); picked never reverts; pick
+    # times fixed once set and not in the future
+    assert st.picked.shape == (pr.T,) and pr.T == 200 and np.all((st.picked == 0) | (st.picked == 1))
     picked = st.picked.astype(bool)
-    assert picked.sum() + (~picked).sum() == pr.T == 200
+    assert np.all((st.picked_by[picked] >= 0) & (st.picked_by[picked] < pr.n)) and np.all(st.picked_by[~picked] == -1)
     assert st.counters[1] == picked.sum()
     assert np.all(picked[prev_picked])
     np.testing.assert_array_equal(st.pick_time[prev_picked], prev_times[prev_picked])

@@ -10,6 +10,7 @@ import pytest
 
 from swarmforage.config import ConfigError
 from swarmforage.models.comm_fit import fit_sound_model, load_sound_samples, plot_fit, sound_model
+from .shared_data import need_data
 
 # repo root = parents[1]; the authors' data lives beside it in ../shared/data/original
 SOUND = Path(__file__).resolve().parents[1].parent / "shared/data/original/sound/distance-soundIntensity-data.csv"
@@ -94,8 +95,7 @@ def test_fewer_than_three_distinct_distances(tmp_path):
 
 
 def test_authors_samples():
-    if not SOUND.is_file():
-        pytest.skip(f"authors' sound data not found at {SOUND}")
+    need_data(SOUND, "authors' sound data")
     d, y = load_sound_samples(SOUND)
     assert d.size == 31030
     free = fit_sound_model(d, y)

@@ -14,6 +14,7 @@ from swarmforage.models.vision import DetectorPreset, get_preset, stationary_p_s
 from swarmforage.models.vision_fit import (DetectionSequences, fit_chain, fit_csv, object_ratios, read_detection_csv,
                                            resample_stride, tally)
 from swarmforage.models.vision_presets_store import load_user_presets, presets_dir, save_user_preset
+from .shared_data import need_data
 
 # repo root = parents[1]; the authors' data lives beside it in ../shared/data/original
 DATA = Path(__file__).resolve().parents[1].parent / "shared/data/original"
@@ -132,8 +133,7 @@ def test_convention_invariants_and_the_authors_tables():
     assert zero.mean.p_s == skip.mean.p_s
     assert zero.mean.p_s2s <= skip.mean.p_s2s
     # The authors' published means obey the same relations (their per-object data is not public).
-    if not DATA.is_dir():
-        pytest.skip(f"authors' data not found at {DATA}")
+    need_data(DATA, "authors' data")
     import csv
 
     for fps in ("50fps", "1fps"):

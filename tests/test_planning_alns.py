@@ -15,6 +15,7 @@ from swarmforage.planning.operators import (CriticalRemoval, Insertion, RandomRe
 from swarmforage.planning.state import RouteState, kernel_data
 from swarmforage.worlds import load_layout_csv, load_starts_csv
 from .test_planning_reference import assert_feasible, kth_pickup, route_length
+from .shared_data import need_data
 
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "original"
 
@@ -102,8 +103,7 @@ def test_beats_the_studys_plan_with_few_iterations():
     """Half: the study's -180 plan reaches its 180th pickup at 109.5 s by our rule; 300
     iterations already do better (the full claim, all five layouts at 25,000 iterations, is
     ``benchmarks/bench_alns.py``)."""
-    if not DATA.is_dir():
-        pytest.skip(f"the study's data is not at {DATA}")
+    need_data(DATA)
     problem = _study_problem("Half")
     study = read_xy(DATA / "alns_routes" / "20180209_w_swarm1_circular_half_cluster_half_uniform-180.xy",
                     problem.targets)

@@ -10,6 +10,7 @@ import pytest
 from swarmforage.cli import main
 from swarmforage.planning import read_routes_csv
 from .test_planning_reference import assert_feasible
+from .shared_data import need_data
 
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "original"
 
@@ -45,8 +46,7 @@ def test_evaluate_our_csv_reproduces_the_figures(tmp_path, capsys):
 
 
 def test_evaluate_the_studys_xy(capsys, tmp_path):
-    if not DATA.is_dir():
-        pytest.skip(f"the study's data is not at {DATA}")
+    need_data(DATA)
     layout = DATA / "worlds" / "litter_positions_Four.csv"
     starts = DATA / "robots" / "robot_start_positions_r36.csv"
     xy = DATA / "alns_routes" / "20180209_w_swarm1_circular_four_clusters-180.xy"

@@ -11,6 +11,7 @@ from swarmforage.config import ConfigError
 from swarmforage.planning import (Problem, check_plan, lower_bound_s, makespan_s, read_routes, read_routes_csv,
                                   read_xy, write_routes_csv)
 from swarmforage.worlds import load_layout_csv, load_starts_csv, ring_formation
+from .shared_data import need_data
 
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "original"
 LAYOUTS = {  # layout -> the study's file stem
@@ -27,8 +28,7 @@ STUDY_MAKESPAN_S = {"One": 78.39, "Two": 78.47, "Four": 89.51, "Half": 109.45, "
 
 @pytest.fixture(scope="module")
 def data():
-    if not DATA.is_dir():
-        pytest.skip(f"the study's data is not at {DATA}")
+    need_data(DATA)
     return DATA
 
 

@@ -185,6 +185,7 @@ def test_a_plugin_registered_again_with_other_code_gets_its_own_engine():
     must not reuse the engine compiled around the old code (it did: engines were keyed by name)."""
     from swarmforage.controllers import get_controller
     from swarmforage.engine.kernel import compile_engine
+    from swarmforage.engine.perception import make_update_vision
     from swarmforage.models.vision import DETECTORS, DetectorModel, markov_detect
 
     repatt, markov = get_controller("repatt"), DETECTORS["markov"]
@@ -195,9 +196,18 @@ def test_a_plugin_registered_again_with_other_code_gets_its_own_engine():
     first, second = compile_engine(repatt, exact, markov), compile_engine(repatt, inverted, markov)
     assert first is not second and first.run_until._uuid != second.run_until._uuid
     assert compile_engine(repatt, exact, markov) is first  # the same code: the same engine
+    # A detector: the vision update compiled around it must be the new code's. (Comparing the two
+    # engines proved nothing — they always differ — while the update was cached by name only.)
     chain = DetectorModel("edited-detector", params=lambda v: (), detect=markov_detect)
     other = DetectorModel("edited-detector", params=lambda v: (), detect=_always_seen)
-    assert compile_engine(repatt, exact, chain) is not compile_engine(repatt, exact, other)
+
+    def calls(update):  # the detect function the update's closure calls
+        return [c.cell_contents for c in update.py_func.__closure__
+                if any(c.cell_contents is f for f in (markov_detect, _always_seen))]
+
+    assert calls(make_update_vision(chain)) == [markov_detect] and calls(make_update_vision(other)) == [_always_seen]
+    assert make_update_vision(DetectorModel("edited-detector", params=lambda v: (1.0,), detect=markov_detect)) \
+        is make_update_vision(chain)  # the same code: the same update
 
 
 @kernel_jit(inline="always")

@@ -15,6 +15,7 @@ from swarmforage.planning import routes_array
 from swarmforage.planning.problem import check_routes_array
 
 from .reliability_cli import assert_failed_cleanly, assert_unchanged, run_cli, snapshot
+from .shared_data import need_data
 
 DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "original"
 
@@ -72,8 +73,7 @@ def test_plans_that_break_their_rules_are_errors(tmp_path, rows, flags, says):
 
 def test_the_studys_200_plan_at_capacity_1_is_refused_not_scored_below_its_bound(tmp_path):
     xy = DATA / "alns_routes" / "20180208_w_swarm1_circular_one_region_cluster-200.xy"
-    if not xy.exists():
-        pytest.skip(f"the study's data is not at {DATA}")
+    need_data(xy)
     common = ["--layout", DATA / "worlds" / "litter_positions_One.csv",
               "--starts", DATA / "robots" / "robot_start_positions_r36.csv"]
     proc = run_cli(["plan", "--evaluate", xy, *common, "--capacity", "1", "--targets", "200"], tmp_path)

@@ -9,7 +9,7 @@ import pytest
 from swarmforage import SimConfig
 from swarmforage.config import ConfigError
 from swarmforage.geometry import first_overlap
-from swarmforage.worlds import WORLDS, generate_targets, targets_follow_world
+from swarmforage.worlds import WORLDS, generate_targets, resolve_starts, resolve_targets, targets_follow_world
 
 from .reliability_cli import assert_failed_cleanly, assert_unchanged, run_cli, snapshot
 
@@ -24,7 +24,12 @@ def test_checks_use_the_worlds_own_nest_radius():
 @pytest.mark.parametrize("name", list(WORLDS))
 @pytest.mark.parametrize("n", [1, 36, 100])
 def test_default_worlds_are_valid(name, n):
-    SimConfig.from_dict({"world": {"name": name}, "swarm": {"n_robots": n}})
+    cfg = SimConfig.from_dict({"world": {"name": name}, "swarm": {"n_robots": n}})
+    targets, half, w = resolve_targets(cfg.world), cfg.world.arena_side / 2, cfg.world
+    assert len(targets) > 0 and np.all(np.abs(targets) <= half)  # every target inside the arena …
+    assert np.all(np.hypot(targets[:, 0], targets[:, 1]) >= w.nest_radius)  # … and off the nest
+    # the start ring fits n robots (touching ones are exactly 2r apart: geometry allows 1e-9 m)
+    assert first_overlap(resolve_starts(w, n)[:, :2], 2 * cfg.swarm.radius - 1e-9) is None
 
 
 BAD_WORLDS = [

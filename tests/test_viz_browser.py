@@ -142,10 +142,18 @@ def test_the_speed_selector_sets_the_playback_rate(page, short_recording):
     Select(page.find_element("css selector", "[data-role=speed]")).select_by_value("120")
     _js(page, "p.seek(0);")
     _click(page, "play")
-    time.sleep(0.5)
+    sim0, page0 = _js(page, "return p.clock;")  # playback's clock: (simulated s, page ms) at the start
+    deadline = time.monotonic() + 10.0
+    while _js(page, "return p.clock;")[1] == page0 and time.monotonic() < deadline:
+        time.sleep(0.05)  # until at least one animation frame has advanced it
+    time.sleep(0.3)
     _click(page, "play")
-    # 120 simulated s per s for ~0.5 s: about 60 s = 120 frames, far more than 20x would give (~20)
-    assert _frame(page) > 60
+    sim1, page1 = _js(page, "return p.clock;")
+    # Measured against the page's own clock, not the test's: a loaded machine may draw few animation
+    # frames, but each one advances the simulated time by the page time elapsed × the speed.
+    assert page1 > page0
+    assert sim1 - sim0 == pytest.approx(120.0 * (page1 - page0) / 1000.0, rel=1e-9, abs=1e-9)
+    assert _frame(page) >= 1  # and the frames followed it
     Select(page.find_element("css selector", "[data-role=speed]")).select_by_value("20")
 
 

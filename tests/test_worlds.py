@@ -10,6 +10,7 @@ import pytest
 from swarmforage.config import ConfigError, WorldConfig
 from swarmforage.worlds import (DISTRIBUTIONS, WORLDS, generate_targets, load_layout_csv, load_starts_csv,
                                 resolve_targets, ring_formation)
+from .shared_data import need_data
 
 ORIGINAL = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "original"
 
@@ -51,15 +52,13 @@ def test_ring_formation():
 @pytest.mark.parametrize("n", [1, 9, 16, 25, 36, 49, 64, 81, 100])
 def test_ring_formation_matches_authors_start_poses(n):
     path = ORIGINAL / "robots" / f"robot_start_positions_r{n}.csv"
-    if not path.exists():
-        pytest.skip(f"authors' data not found at {path}")
+    need_data(path, "authors' data")
     np.testing.assert_allclose(ring_formation(n), load_starts_csv(path), atol=1e-9)
 
 
 def test_loads_authors_layout_csv():
     path = ORIGINAL / "worlds" / "litter_positions_One.csv"
-    if not path.exists():
-        pytest.skip(f"authors' data not found at {path}")
+    need_data(path, "authors' data")
     pts = load_layout_csv(path)
     assert pts.shape == (200, 2) and pts.max() <= -10 + 1e-6
 

@@ -41,12 +41,14 @@ def build_grid(targets: np.ndarray, arena_side: float, cell: float):
 def make_update_vision(detector):
     """The vision update compiled around one detector model (:class:`~swarmforage.models.vision.DetectorModel`).
 
-    Built once per process and model; numba caches it on disk (one index file per model:
-    the closure's qualified name carries the model's name).
+    Built once per process and model code (keyed by name and code identity: a model registered
+    again with other code gets its own update); numba caches it on disk (one index file per
+    model: the closure's qualified name carries the model's name).
     """
-    if detector.name not in _UPDATES:
-        _UPDATES[detector.name] = _build_update_vision(detector.detect, detector.name)
-    return _UPDATES[detector.name]
+    key = (detector.name, detector.identity)
+    if key not in _UPDATES:
+        _UPDATES[key] = _build_update_vision(detector.detect, detector.name)
+    return _UPDATES[key]
 
 
 _UPDATES: dict = {}

@@ -335,6 +335,7 @@
     root.sfpPlayer = {
       get frame() { return frame; },
       get playing() { return playing; },
+      get clock() { return [simTime, last]; }, // playback's own clock: simulated s reached, at page time (ms)
       nFrames: F,
       play: start, pause: pause, step: step, seek: seek,
       setLayer: function (name, on) { layerBoxes[name].checked = !!on; layers[name] = !!on; draw(); },
