@@ -54,6 +54,13 @@ def test_a_controller_config_must_name_its_kind():
         CONTROLLERS.register(other)
     assert "mislabelled-test" not in CONTROLLERS
 
+    @dataclasses.dataclass(frozen=True)
+    class Kindless:
+        p: float = 1.0
+
+    with pytest.raises(ConfigError, match="Kindless.kind = None: a controller config's field kind must default"):
+        CONTROLLERS.register(dataclasses.replace(repatt, name="kindless-test", config=Kindless))
+
 
 @kernel_jit(inline="always")
 def _detect_always(was_seen, k_robot, target, det):

@@ -6,7 +6,8 @@ A :class:`Registry` maps a name (the value of a configuration field: ``controlle
 
 - a record must be an instance of the kind's record class and its ``name`` a word of letters,
   digits, ``-`` and ``_``; its ``config`` (the dataclass of its own fields, if it has one) must
-  be a dataclass, and one with a field ``kind`` must default it to the record's name;
+  be a dataclass, and one with a field ``kind`` (a controller's must have one: its section's)
+  must default it to the record's name;
 - a built-in name is protected: only the built-in record itself may be registered under it;
 - a lookup (:meth:`Registry.lookup`) of an unknown name is a :class:`~swarmforage.core.errors.ConfigError` naming the
   field, the value and every allowed name;
@@ -62,10 +63,12 @@ class Registry(Mapping):
     configs : ``{name: "package.module:NAME"}`` of the built-ins' config classes where they
         can be had without the record (numba-free modules); ``None`` for none beyond the section's.
     env : environment variable listing sources of registered records (``;``-separated).
+    sections : a record's config is a whole configuration section (a controller's), so it must
+        have the field ``kind``, defaulting to the record's name.
     """
 
     def __init__(self, kind: str, field: str, record_type: str, built_in: dict[str, str],
-                 configs: dict[str, str | None] | None = None, env: str | None = None):
+                 configs: dict[str, str | None] | None = None, env: str | None = None, sections: bool = False):
         self.kind = kind
         self.field = field
         self._record_type = record_type
@@ -73,6 +76,7 @@ class Registry(Mapping):
         self._configs: dict[str, Any] = dict(configs or {})  # a path until first resolved, then the class
         self.built_in: tuple[str, ...] = tuple(built_in)
         self.env = env
+        self.sections = sections
         self._records: dict[str, Any] = {}
         self._names: list[str] = list(built_in)  # order of first appearance
         self._sources: set[str] = set()  # sources loaded (or registered) in this process
@@ -150,8 +154,8 @@ class Registry(Mapping):
             if not (isinstance(config, type) and is_dataclass(config)):
                 raise ConfigError(f"{self.kind} {rname} config", config, "must be a dataclass (of its own fields)")
             kind_field = next((f for f in fields(config) if f.name == "kind"), None)
-            if kind_field is not None and kind_field.default != rname:
-                raise ConfigError(f"{config.__name__}.kind", kind_field.default,
+            if (kind_field is not None or self.sections) and getattr(kind_field, "default", None) != rname:
+                raise ConfigError(f"{config.__name__}.kind", getattr(kind_field, "default", None),
                                   f"a {self.kind} config's field kind must default to its name: kind: str = {rname!r}")
 
     def register(self, record: Any, *, source: str | None = None) -> Any:
@@ -207,7 +211,7 @@ CONTROLLERS = Registry(
     configs={"repatt": "swarmforage.controllers.repatt_config:RepAttConfig",
              "rw": "swarmforage.controllers.random_walk_config:RandomWalkConfig",
              "alns": "swarmforage.controllers.route_config:RouteConfig"},
-    env="SWARMFORAGE_CONTROLLERS")
+    env="SWARMFORAGE_CONTROLLERS", sections=True)
 
 #: ``comm.noise_form`` -> :class:`~swarmforage.models.noise.NoiseForm`.
 NOISE_FORMS = Registry(
