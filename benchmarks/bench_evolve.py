@@ -56,7 +56,7 @@ def rate(config, seconds: float) -> float:
 
 def speed(seconds: float, max_time: float) -> float:
     from swarmforage import SimConfig
-    from swarmforage.mlp_config import n_weights, unflatten
+    from swarmforage.controllers.mlp_config import n_weights, unflatten
 
     g = np.random.default_rng(0)
     run = {"max_time": max_time}

@@ -17,7 +17,7 @@ import pytest
 
 from swarmforage import ConfigError, SimConfig, simulate
 from swarmforage.core import rng as krng
-from swarmforage.mlp_config import (INPUT_FIELDS, N_INPUTS, N_OUTPUTS, MLPConfig, flatten, hand_weights, n_weights,
+from swarmforage.controllers.mlp_config import (INPUT_FIELDS, N_INPUTS, N_OUTPUTS, MLPConfig, flatten, hand_weights, n_weights,
                                     unflatten)
 from swarmforage.modes import ACQUIRE, AVOID, HOME, PICK, SEARCH
 from swarmforage.simulation import Simulation

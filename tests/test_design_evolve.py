@@ -17,7 +17,7 @@ from swarmforage import ConfigError, SimConfig, simulate
 from swarmforage.cli import main
 from swarmforage.design.evolve import CMA, OpenAIES, evolve, load_evolve_spec, network_candidate
 from swarmforage.executors import InlineExecutor
-from swarmforage.mlp_config import flatten, hand_weights, n_weights
+from swarmforage.controllers.mlp_config import flatten, hand_weights, n_weights
 from swarmforage.store import open_store
 
 BASE = SimConfig.from_dict({"controller": {"kind": "mlp"}, "swarm": {"n_robots": 12},

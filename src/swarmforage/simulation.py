@@ -85,7 +85,7 @@ class NumbaRun:
         self.config = config
         self.seed = seed
         self.controller = controller
-        self.pr = build_params(config, seed)
+        self.pr = build_params(config, seed, controller.committed_motion)
         self.st = initial_state(config, self.pr)
         self.cp = _call_plugin(controller, "params(config, prepared)", controller.params, config, prepared)
         self.cs = _call_plugin(controller, "state(config, cp, n, T)", controller.state, config, self.cp,

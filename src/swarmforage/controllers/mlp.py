@@ -1,7 +1,7 @@
 """The ``mlp`` controller: every robot runs the same small neural network, inside the compiled kernel.
 
-The network, its inputs and outputs are defined in :mod:`swarmforage.mlp_config` (numba-free:
-the config section :class:`~swarmforage.mlp_config.MLPConfig`); this module evaluates it:
+The network, its inputs and outputs are defined in :mod:`swarmforage.controllers.mlp_config` (numba-free:
+the config section :class:`~swarmforage.controllers.mlp_config.MLPConfig`); this module evaluates it:
 
     x = inputs(i)                     (N_INPUTS numbers, mlp_config's table)
     h = tanh(W_h · [x; 1])            (``hidden`` units)
@@ -36,7 +36,7 @@ import numpy as np
 from ..core import rng
 from ..core.jit import kernel_jit
 from ..engine.motion import wrap
-from ..mlp_config import ANGLE_OUT, N_INPUTS, N_OUTPUTS, RARE_SCALE, SIGNAL_OUT, MLPConfig
+from .mlp_config import ANGLE_OUT, N_INPUTS, N_OUTPUTS, RARE_SCALE, SIGNAL_OUT, MLPConfig
 from ..modes import ACQUIRE, AVOID, DRIVE, GOAL_NEST, HOLD, HOME, PARKED, SEARCH, SILENT
 from .base import Controller, at_home, commit_turn, deliver, nearest_seen
 
@@ -79,7 +79,7 @@ def state(config, cp, n: int, T: int) -> MLPState:
 
 @kernel_jit(inline="always")
 def inputs(i, k_step, st, pr, cs, cp):
-    """Write robot ``i``'s network inputs into ``cs.x[i]`` (the table of :mod:`swarmforage.mlp_config`)."""
+    """Write robot ``i``'s network inputs into ``cs.x[i]`` (the table of :mod:`swarmforage.controllers.mlp_config`)."""
     x = cs.x
     sw = st.swarm
     se = st.senses

@@ -6,7 +6,7 @@
                                 popsize=12, sigma0=0.5, seed=0, store="evolve.sqlite")
     result.best_config.to_toml()        # the network, as a config `swarmforage run --config` replays
 
-The search vector is the network's weights, flattened (:func:`swarmforage.mlp_config.flatten`),
+The search vector is the network's weights, flattened (:func:`swarmforage.controllers.mlp_config.flatten`),
 started from ``base``'s network (by default the hand-set one, which forages like Random Walk).
 Generation ``g`` asks the strategy for ``popsize`` weight vectors and evaluates each on every
 instance × ``reps`` repetitions through :class:`~swarmforage.design.objective.Objective` (every
@@ -47,7 +47,7 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 
 from ..config import ConfigError, SimConfig
-from ..mlp_config import flatten, unflatten
+from ..controllers.mlp_config import flatten, unflatten
 
 __all__ = ["evolve", "EvolveResult", "METHODS", "NAMESPACE", "VALIDATION_NAMESPACE", "CMA", "OpenAIES",
            "network_candidate", "score_summary"]

@@ -286,7 +286,7 @@ class ReplayCache:
         return float(end)
 
     def _simulate(self, run: StoredRun, config: SimConfig, end: float) -> Replay:
-        from .. import simulate
+        from ..simulation import simulate
 
         limit = end + self.record_every  # the stored run ended at `end`: a replay past it does not reproduce it
 

@@ -49,7 +49,7 @@ import numbers
 from dataclasses import dataclass
 from typing import Any, Iterable, Sequence
 
-from .core.errors import ConfigError
+from ..core.errors import ConfigError
 
 __all__ = ["MLPConfig", "INPUT_FIELDS", "OUTPUT_FIELDS", "MOTIONS", "N_INPUTS", "N_OUTPUTS", "n_weights",
            "flatten", "unflatten", "hand_weights", "RARE_SCALE"]
