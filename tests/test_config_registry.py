@@ -108,10 +108,10 @@ def test_a_worker_finds_the_controllers_of_the_environment():
 
 
 def test_committed_motion_is_declared_on_the_record():
-    from swarmforage.config import MOTION_FIELDS
+    from swarmforage.config import CONTROLLERS as LEGACY_KINDS, MOTION_FIELDS
 
-    for kind in CONTROLLERS.built_in:
-        assert CONTROLLERS[kind].committed_motion == MOTION_FIELDS
+    for kind in CONTROLLERS.built_in:  # the three with the shared legacy section; mlp's section has none
+        assert CONTROLLERS[kind].committed_motion == (MOTION_FIELDS if kind in LEGACY_KINDS else ())
     from examples.controllers.levy import LEVY
 
     assert LEVY.committed_motion == ()
@@ -130,8 +130,10 @@ def test_the_names_config_had_still_resolve():
     from swarmforage.controllers.repatt_config import RepAttConfig
 
     assert config.RepAttConfig is RepAttConfig is CONTROLLERS["repatt"].config
+    from swarmforage.controllers.mlp_config import MLPConfig
+
     assert config.BUILTIN_CONTROLLER_CONFIGS == {"repatt": RepAttConfig, "rw": config.RandomWalkConfig,
-                                                 "alns": config.RouteConfig}
+                                                 "alns": config.RouteConfig, "mlp": MLPConfig}
     assert config.NOISE_FORMS[:2] == ("paper", "original") and config.DETECTOR_CONFIGS["markov"] is None
     assert SimConfig().controller == RepAttConfig()
     with pytest.raises(AttributeError):
