@@ -6,7 +6,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install demo test test-fast bench clean
+.PHONY: install install-rl-train demo test test-fast bench clean
 
 install: $(STAMP)
 
@@ -15,6 +15,18 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install -q --upgrade pip
 	$(BIN)/python -m pip install -q -e '.[all,test]'
 	touch $(STAMP)
+
+# The rl-train extra for examples/rl (PPO) and its test: Stable-Baselines3 on a CPU-only PyTorch.
+# torch's wheel lists the CUDA libraries as requirements (gigabytes); --no-deps leaves them out,
+# then its pure-Python needs are installed by name. Without this, tests/test_envs_example.py skips.
+RL_STAMP := $(VENV)/.installed-rl-train
+install-rl-train: $(RL_STAMP)
+
+$(RL_STAMP): $(STAMP)
+	$(BIN)/python -m pip install -q --no-deps 'torch>=2.3'
+	$(BIN)/python -m pip install -q filelock fsspec jinja2 networkx sympy typing-extensions
+	$(BIN)/python -m pip install -q -e '.[all,test,rl-train]'
+	touch $(RL_STAMP)
 
 demo: install
 	$(BIN)/swarmforage demo
