@@ -512,6 +512,7 @@ class CommConfig:
     noise_form: str = "paper"
     orig_noise_mean: float = 0.0583  # original: s ~ N(orig_noise_mean·x, orig_noise_std·x)
     orig_noise_std: float = 0.005
+    noise_params: Any = added_field(None)  # a registered noise form's own fields (its config dataclass)
 
     def __post_init__(self):
         _set(self, "noise", _check_number("comm.noise", self.noise, 0.0, 100.0))
@@ -523,11 +524,38 @@ class CommConfig:
         _check_choice("comm.noise_form", self.noise_form, NOISE_FORMS)
         _set(self, "orig_noise_mean", _check_number("comm.orig_noise_mean", self.orig_noise_mean, 0.0))
         _set(self, "orig_noise_std", _check_number("comm.orig_noise_std", self.orig_noise_std, 0.0))
+        _set(self, "noise_params", _check_noise_params(self.noise_form, self.noise_params))
 
     @property
     def notation(self) -> str:
         """``N{x%}-Q{y}``, e.g. ``N100-Q40``."""
         return format_comm(self.noise, self.queue)
+
+
+#: noise form name -> the dataclass of its own fields, ``comm.noise_params`` (absent or ``None``: none);
+#: filled by :func:`swarmforage.models.noise.register_noise_form`.
+NOISE_CONFIGS: dict[str, type | None] = {}
+
+
+def _check_noise_params(form: str, given):
+    """``comm.noise_params`` as the form's own dataclass (a table is built into it), or ``None`` for a form without."""
+    klass = NOISE_CONFIGS.get(form)
+    if klass is None:
+        if given not in (None, {}):
+            raise ConfigError("comm.noise_params", given, f"noise form {form} has no own fields")
+        return None
+    if given is None:
+        given = {}
+    if isinstance(given, dict):
+        allowed = {f.name for f in fields(klass)}
+        for key in given:
+            if key not in allowed:
+                raise ConfigError(f"comm.noise_params.{key}", given[key],
+                                  "unknown field; allowed: " + ", ".join(sorted(allowed)))
+        return klass(**given)
+    if not isinstance(given, klass):
+        raise ConfigError("comm.noise_params", type(given).__name__, f"must be a {klass.__name__} or a table")
+    return given
 
 
 @dataclass(frozen=True)

@@ -57,7 +57,7 @@ from typing import Callable, NamedTuple
 from .avoidance import avoidance_turn
 from ..core import rng
 from ..core.jit import kernel_jit
-from ..models.comm import filter_sample, sound_sums
+from ..models.comm import filter_sample, make_heard_pass, sound_sums
 from ..modes import (ACQUIRE, ATTRACTION, AVOID, DRIVE, GOAL_NEST, GOAL_POINT, HOLD, HOME, NO_OVERRIDE, PARKED, PICK,
                      SEARCH)
 from .motion import blocking_obstacle, clamp_turn, refresh_neighbours, wrap
@@ -241,6 +241,8 @@ def _build(controller, noise, detector, label: str) -> Engine:
     noise_variance = noise.variance
     noise_reading = noise.reading
     gaussian = bool(noise.gaussian)
+    # a form with a per-source hook gets its pass after the sums; the other forms' path is unchanged
+    heard_pass = None if noise.heard is None else make_heard_pass(noise.heard, f"{noise.name}_{noise.identity}")
     update_vision = make_update_vision(detector)
 
     def act_all(k, k_step, st, pr, cs, cp):
@@ -395,14 +397,28 @@ def _build(controller, noise, detector, label: str) -> Engine:
                                          fault_value)
                             return
 
-    if gaussian:
-        def hear(k_step, xy, bcast, se, pc):
+    if heard_pass is not None and gaussian:
+        def hear(k_step, xy, bcast, se, wk, pc):
+            """The form's per-source hook on the sums, then its variance, aggregated into one draw per filter block."""
+            heard_pass(k_step, bcast, pc.A0, pc.Ae, wk.pair_e, pc.noise, se.S, se.V, se.cnt)
+            noise_variance(k_step, xy, bcast, se.V, pc, se.W)  # the one place noise enters
+            filter_sample(se.S, se.W, pc.queue, k_step, se.blk_sum, se.blk_var, se.blk_cnt, se.prev, se.curr,
+                          se.dI, se.nblocks)
+    elif heard_pass is not None:
+        def hear(k_step, xy, bcast, se, wk, pc):
+            """The form's per-source hook on the sums, then its reading of each sum, drawn per sample."""
+            heard_pass(k_step, bcast, pc.A0, pc.Ae, wk.pair_e, pc.noise, se.S, se.V, se.cnt)
+            noise_reading(k_step, xy, bcast, se.S, se.V, pc, se.R)  # the one place noise enters
+            filter_sample(se.R, se.W, pc.queue, k_step, se.blk_sum, se.blk_var, se.blk_cnt, se.prev, se.curr,
+                          se.dI, se.nblocks)
+    elif gaussian:
+        def hear(k_step, xy, bcast, se, wk, pc):
             """The noise form's variance of this step's sums, aggregated into one draw per filter block."""
             noise_variance(k_step, xy, bcast, se.V, pc, se.W)  # the one place noise enters
             filter_sample(se.S, se.W, pc.queue, k_step, se.blk_sum, se.blk_var, se.blk_cnt, se.prev, se.curr,
                           se.dI, se.nblocks)
     else:
-        def hear(k_step, xy, bcast, se, pc):
+        def hear(k_step, xy, bcast, se, wk, pc):
             """A non-Gaussian form: its noisy reading of each sum, drawn per sample, averaged by the filter.
 
             ``W`` is never written on this path and stays 0, so the filter adds no draw of its own.
@@ -431,7 +447,7 @@ def _build(controller, noise, detector, label: str) -> Engine:
         xy = st.swarm.xy
         sound_sums(st.tallies.counters[STEP], xy, bcast, pc.A0, pc.Ae, pc.alpha, pc.exact_exp, pc.pair_refresh,
                    wk.pair_d, wk.pair_e, wk.pair_at, se.S, se.V, se.cnt)
-        hear(k_step, xy, bcast, se, pc)
+        hear(k_step, xy, bcast, se, wk, pc)
 
     def step(st, pr, cs, cp):
         """Advance the whole swarm by one time step ``dt``."""

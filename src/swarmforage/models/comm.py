@@ -33,7 +33,7 @@ from ..core import rng
 from ..core.jit import kernel_jit
 
 __all__ = ["exp_neg", "exp_neg_scaled", "EXP_SCALE", "EXP_NEG_MIN", "PAIR_REFRESH", "pair_refresh_steps",
-           "sound_sums", "filter_sample", "intensity"]
+           "sound_sums", "make_heard_pass", "filter_sample", "intensity"]
 
 #: :func:`exp_neg` is accurate (relative error < 1e-13) for arguments in [EXP_NEG_MIN, 0].
 EXP_NEG_MIN = -16.0
@@ -221,6 +221,59 @@ def _keep(i, d, e, d_row, e_row, E_k, E2_k):
     e_row[i] = e
     E_k[i] += e
     E2_k[i] += e * e
+
+
+def make_heard_pass(heard, label: str):
+    """The compiled pass that applies a noise form's per-source ``heard`` hook to this step's sums.
+
+    ``heard_pass(k_step, bcast, A0, Ae, pair_e, noise, S, V, cnt)`` runs right after
+    :func:`sound_sums` (whose ``pair_e[j, i] = e_ij`` rows are those of this step for every
+    source ``j`` that broadcasts). For each received term, ``a = A0·e_ij + Ae`` and
+    ``g = heard(i, j, k, a, rng.robot_key(k_step, j), noise)`` (models.noise): ``g = 1`` leaves
+    the sums alone, ``g < 0`` removes the term (``S −= a``, ``V −= a²``, ``cnt −= 1``), other
+    ``g`` scale it (``S += (g − 1)·a``, ``V += (g² − 1)·a²``). A listener left with no source
+    of a signal gets ``S = V = 0`` exactly; otherwise ``S, V`` are clipped at 0 (the
+    subtractions' rounding, relative ``~n·10^-16`` of the noise-free sum, could leave them
+    just below). One extra pass over the pairs, and nothing when ``g = 1``: the noise-free
+    sums keep the fast path of :func:`sound_sums`. ``label`` names the compiled pass (cache).
+    """
+
+    def heard_pass(k_step, bcast, A0, Ae, pair_e, noise, S, V, cnt):
+        n = bcast.shape[0]
+        for j in range(n):
+            b = bcast[j]
+            if b == 0:
+                continue
+            k = b - 1
+            k_source = rng.robot_key(k_step, j)
+            e_row = pair_e[j]
+            for i in range(n):
+                if i == j:
+                    continue
+                a = A0 * e_row[i] + Ae
+                g = heard(i, j, k, a, k_source, noise)
+                if g == 1.0:
+                    continue
+                if g < 0.0:
+                    S[k, i] -= a
+                    V[k, i] -= a * a
+                    cnt[k, i] -= 1
+                else:
+                    S[k, i] += (g - 1.0) * a
+                    V[k, i] += (g * g - 1.0) * a * a
+        for i in range(n):
+            for k in range(2):
+                if cnt[k, i] == 0:
+                    S[k, i] = 0.0
+                    V[k, i] = 0.0
+                else:
+                    if S[k, i] < 0.0:
+                        S[k, i] = 0.0
+                    if V[k, i] < 0.0:
+                        V[k, i] = 0.0
+
+    heard_pass.__qualname__ = f"heard_pass_{label}"
+    return kernel_jit(heard_pass, inline="always", label=f"heard_pass[{label}]")
 
 
 @kernel_jit

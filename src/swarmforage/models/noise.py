@@ -19,6 +19,23 @@ of listener ``i``'s sum of signal ``k`` (``S``, ``V`` the noise-free sums and su
 squares), and the filter averages those readings with no draw of its own. Its draws should
 use ``rng.robot_key(k_step, i)`` with the purpose ``rng.NOISE_SAMPLE``.
 
+Per-source hook. A form may also give ``heard(listener, source, k, a, k_source, noise) -> g``,
+called once per received broadcast (source ``j ≠ i`` broadcasting signal ``k``, 0 repulsion
+or 1 attraction) right after the noise-free sums and before ``variance``/``reading``: ``a``
+is the term's noise-free intensity ``A_ij`` (SPEC §4), ``k_source`` the source's key of the
+step (``rng.robot_key(k_step, j)``; draw with ``rng.uniform(k_source, HEARD, listener)``),
+``noise`` the form's tuple. It returns the term's gain ``g``, i.e. ``B_ij = g·A_ij``: ``1``
+heard as is (the sums are not touched, so a form that returns 1 everywhere changes no bit),
+``0 ≤ g ≠ 1`` heard scaled, ``g < 0`` not heard at all (the source leaves the count
+``cnt[k, i]`` too). The sums are corrected term by term
+(:func:`~swarmforage.models.comm.make_heard_pass`): ``S += (g − 1)·a``, ``V += (g² − 1)·a²``
+(``g < 0``: ``S −= a``, ``V −= a²``, ``cnt −= 1``). ``variance`` or ``reading`` then acts on
+the corrected sums. Only engines whose form has ``heard`` compile the pass.
+
+Own fields. A form's own fields are a frozen dataclass, ``NoiseForm.config``; a configuration
+gives them as ``comm.noise_params`` (a table; validated on construction into that class, and
+in the key only when given), and ``params`` reads them from ``comm_config.noise_params``.
+
 Forms:
 
 - ``paper``: ε ~ N(0, (c·x)²) per term, so ``W = (c·x)²·Σ_j A_j² = (c·x)²·V``;
@@ -28,27 +45,34 @@ Forms:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, is_dataclass
 from typing import Callable
 
 from ..core.errors import ConfigError
 from ..core.jit import CompiledIdentities, digest, kernel_jit
 from .comm import term_variance_original
 
-__all__ = ["NoiseForm", "NOISE_FORMS", "BUILT_IN", "register_noise_form", "noise_form"]
+__all__ = ["NoiseForm", "NOISE_FORMS", "BUILT_IN", "HEARD", "register_noise_form", "noise_form"]
+
+#: The ``rng`` purpose of a ``heard`` hook's draws (beside those of :mod:`swarmforage.core.rng`);
+#: index: the listener, under the source's key.
+HEARD = 8
 
 
 @dataclass(frozen=True)
 class NoiseForm(CompiledIdentities):
     """One noise form: ``params(comm_config) -> tuple`` and either a compiled ``variance`` (a
     Gaussian form, aggregated per block) or a compiled ``reading`` (any other form, drawn per
-    sample); see the module docstring.
+    sample); optionally a compiled per-source ``heard`` and the dataclass ``config`` of its own
+    fields (``comm.noise_params``); see the module docstring.
     """
 
     name: str
     params: Callable
     variance: object = None
     reading: object = None
+    heard: object = None
+    config: type | None = None
 
     def __post_init__(self):
         if (self.variance is None) == (self.reading is None):
@@ -65,7 +89,10 @@ class NoiseForm(CompiledIdentities):
         under the same name with other code compiles another engine
         (:class:`~swarmforage.core.jit.CompiledIdentities`)."""
         kind = "variance" if self.gaussian else "reading"
-        return digest(kind + ":" + of(self.variance if self.gaussian else self.reading))
+        ident = kind + ":" + of(self.variance if self.gaussian else self.reading)
+        if self.heard is not None:
+            ident += "|heard:" + of(self.heard)
+        return digest(ident)
 
 
 @kernel_jit(inline="always")
@@ -104,7 +131,10 @@ def register_noise_form(form: NoiseForm) -> None:
         raise ConfigError("noise form", type(form).__name__, "must be a swarmforage.models.noise.NoiseForm")
     if form.name in BUILT_IN and NOISE_FORMS[form.name] is not form:
         raise ConfigError("comm.noise_form", form.name, "is a built-in noise form; choose another name")
+    if form.config is not None and not (isinstance(form.config, type) and is_dataclass(form.config)):
+        raise ConfigError(f"noise form {form.name}", form.config, "config must be a frozen dataclass (or None)")
     NOISE_FORMS[form.name] = form
+    config.NOISE_CONFIGS[form.name] = form.config
     if form.name not in config.NOISE_FORMS:
         config.NOISE_FORMS = config.NOISE_FORMS + (form.name,)
 
