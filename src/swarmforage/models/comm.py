@@ -234,8 +234,8 @@ def make_heard_pass(heard, label: str):
     ``g`` scale it (``S += (g − 1)·a``, ``V += (g² − 1)·a²``). A listener left with no source
     of a signal gets ``S = V = 0`` exactly; otherwise ``S, V`` are clipped at 0 (the
     subtractions' rounding, relative ``~n·10^-16`` of the noise-free sum, could leave them
-    just below). One extra pass over the pairs, and nothing when ``g = 1``: the noise-free
-    sums keep the fast path of :func:`sound_sums`. ``label`` names the compiled pass (cache).
+    just below). One extra pass over the pairs; a term with ``g = 1`` adds exactly 0, so the
+    sums stay those of the fast path of :func:`sound_sums` bit for bit. ``label`` names the compiled pass (cache).
     """
 
     def heard_pass(k_step, bcast, A0, Ae, pair_e, noise, S, V, cnt):
@@ -247,20 +247,17 @@ def make_heard_pass(heard, label: str):
             k = b - 1
             k_source = rng.robot_key(k_step, j)
             e_row = pair_e[j]
-            for i in range(n):
-                if i == j:
-                    continue
+            S_k = S[k]
+            V_k = V[k]
+            cnt_k = cnt[k]
+            for i in range(n):  # no branch but selects, so the loop can vectorise
                 a = A0 * e_row[i] + Ae
                 g = heard(i, j, k, a, k_source, noise)
-                if g == 1.0:
-                    continue
-                if g < 0.0:
-                    S[k, i] -= a
-                    V[k, i] -= a * a
-                    cnt[k, i] -= 1
-                else:
-                    S[k, i] += (g - 1.0) * a
-                    V[k, i] += (g * g - 1.0) * a * a
+                g = 1.0 if i == j else g  # the source does not hear itself
+                lost = g < 0.0
+                S_k[i] += -a if lost else (g - 1.0) * a  # exactly + 0.0 when g = 1
+                V_k[i] += -(a * a) if lost else (g * g - 1.0) * (a * a)
+                cnt_k[i] -= 1 if lost else 0
         for i in range(n):
             for k in range(2):
                 if cnt[k, i] == 0:
