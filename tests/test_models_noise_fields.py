@@ -78,9 +78,22 @@ def test_cli_sets_noise_params_and_refuses_a_bad_one_in_one_line():
     bad = subprocess.run(base + ["--set", 'comm.noise_params={"p": 2}'], capture_output=True, text=True)
     assert bad.returncode == 2
     assert len(bad.stderr.strip().splitlines()) == 1 and "comm.noise_params.p" in bad.stderr and "Traceback" not in bad.stderr
-    good = subprocess.run(base + ["--set", 'comm.noise_params={"p": 0.25}', "--json"], capture_output=True, text=True)
-    assert good.returncode == 0, good.stderr
-    assert '"noise_params":{"p":0.25}' in good.stdout.replace(" ", "")
+    for form in ('comm.noise_params={"p": 0.25}', "comm.noise_params.p=0.25"):  # the table, or one field of it
+        good = subprocess.run(base + ["--set", form, "--json"], capture_output=True, text=True)
+        assert good.returncode == 0, good.stderr
+        assert '"noise_params":{"p":0.25}' in good.stdout.replace(" ", "")
+    bad = subprocess.run(base + ["--set", "comm.noise_params.q=0.1"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "comm.noise_params.q" in bad.stderr and "unknown field" in bad.stderr
+
+
+def test_a_noise_params_field_is_a_sweep_axis(dropout):
+    from swarmforage.batch import sweep
+
+    base = small(noise_form="dropout")
+    runs = sweep(base, {"comm.noise_params.p": [0.0, 0.5]}, reps=1, workers=1, max_time=5.0, progress=False)
+    assert list(runs["comm.noise_params.p"]) == [0.0, 0.5]
+    assert runs["run_key"].nunique() == 2
+    assert runs.loc[0, "t_end"] == 5.0 and runs.loc[0, "comm.noise_form"] == "dropout"
 
 
 # --------------------------------------------------------------------------- the hook in runs

@@ -139,7 +139,13 @@ def config_from_args(args: argparse.Namespace) -> SimConfig:
             raise ConfigError("--set", item, "must look like SECTION.FIELD=VALUE, e.g. comm.alpha=0.1039")
         if not isinstance(data.get(section, {}), dict):
             raise ConfigError("--set", item, f"{section} is not a section (set the profile with --profile)")
-        sec(section)[fld] = _parse_value(value)
+        table, dot2, sub = fld.partition(".")
+        if dot2:  # a field of a sub-table: --set comm.noise_params.p=0.3
+            if not isinstance(sec(section).get(table) or {}, dict):
+                raise ConfigError("--set", item, f"{section}.{table} is not a table")
+            sec(section)[table] = {**(sec(section).get(table) or {}), sub: _parse_value(value)}
+        else:
+            sec(section)[fld] = _parse_value(value)
     return SimConfig.from_dict(data)
 
 

@@ -115,8 +115,9 @@ def user_experiment(data: dict[str, Any], source: str = "<dict>") -> Experiment:
     for axis, values in axes.items():
         if not isinstance(values, list) or not values:
             raise ConfigError(f"axes.{axis}", values, "must be a non-empty list of values")
-        if axis not in ("world", "algorithm") and (axis.count(".") != 1):
-            raise ConfigError(f"axes.{axis}", values, "must be world, algorithm or section.field (e.g. swarm.n_robots)")
+        if axis not in ("world", "algorithm") and axis.count(".") not in (1, 2):
+            raise ConfigError(f"axes.{axis}", values, "must be world, algorithm, section.field (e.g. swarm.n_robots) "
+                              "or section.table.field (e.g. comm.noise_params.p)")
         if len(set(map(repr, values))) != len(values):
             raise ConfigError(f"axes.{axis}", values, "must not repeat a value")
     if "world" in axes:
@@ -219,7 +220,14 @@ def _point_config(base: SimConfig, labels: dict[str, Any], max_time: float | Non
     for axis, value in labels.items():
         if "." in axis:
             section, fld = axis.split(".", 1)
-            changes.setdefault(section, {})[fld] = value
+            if "." in fld:  # a field of a sub-table (comm.noise_params.p): merged into the base's table
+                table, sub = fld.split(".")
+                given = changes.setdefault(section, {})
+                if table not in given:
+                    given[table] = dict(base.to_dict()[section].get(table) or {})
+                given[table][sub] = value
+            else:
+                changes.setdefault(section, {})[fld] = value
     if max_time is not None:
         changes.setdefault("run", {})["max_time"] = float(max_time)
     try:
