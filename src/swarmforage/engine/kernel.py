@@ -5,7 +5,8 @@ Per step (SPEC §3–5), in this order — the phases are the engine's:
 0. **sense (vision)**: every robot's seen set, if the step is a vision step (every
    ``vis_every`` steps) and the controller uses vision;
 1. **broadcast and hear**: every robot's signal (the controller's ``broadcast``), the sound
-   sums, the noise form's variance and one filter sample each — if the controller uses sound;
+   sums, the noise form's per-source ``heard`` pass (only a form that has one), its variance
+   and one filter sample each — if the controller uses sound;
 2. robots act one after another in index order (Algorithm 1):
 
    a. **finish committed motion**: the pick stop, the pause before a turn, a committed
