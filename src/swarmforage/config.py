@@ -471,6 +471,7 @@ class CommConfig:
     noise_form: str = "paper"
     orig_noise_mean: float = 0.0583  # original: s ~ N(orig_noise_mean·x, orig_noise_std·x)
     orig_noise_std: float = 0.005
+    noise_params: Any = added_field(None)  # a registered noise form's own fields (its config dataclass)
 
     def __post_init__(self):
         _set(self, "noise", _check_number("comm.noise", self.noise, 0.0, 100.0))
@@ -483,11 +484,43 @@ class CommConfig:
             raise ConfigError("comm.noise_form", self.noise_form, _NOISE_FORMS.allowed())
         _set(self, "orig_noise_mean", _check_number("comm.orig_noise_mean", self.orig_noise_mean, 0.0))
         _set(self, "orig_noise_std", _check_number("comm.orig_noise_std", self.orig_noise_std, 0.0))
+        _set(self, "noise_params", _check_noise_params(self.noise_form, self.noise_params))
 
     @property
     def notation(self) -> str:
         """``N{x%}-Q{y}``, e.g. ``N100-Q40``."""
         return format_comm(self.noise, self.queue)
+
+
+def _own_fields(field: str, klass: type, given: Any):
+    """A plug-in's own fields (``vision.detector_params``, ``comm.noise_params``) as its dataclass
+    ``klass``: a table is built into it (an unknown field or a refused value is a ConfigError
+    naming ``field.NAME``), an instance of ``klass`` is kept, anything else refused."""
+    if given is None:
+        given = {}
+    if isinstance(given, dict):
+        allowed = {f.name for f in fields(klass)}
+        for key in given:
+            if key not in allowed:
+                raise ConfigError(f"{field}.{key}", given[key], "unknown field; allowed: " + ", ".join(sorted(allowed)))
+        try:
+            return klass(**given)
+        except TypeError as exc:
+            raise ConfigError(field, given, str(exc)) from None
+    if not isinstance(given, klass):
+        raise ConfigError(field, type(given).__name__, f"must be a {klass.__name__} or a table")
+    return given
+
+
+def _check_noise_params(form: str, given):
+    """``comm.noise_params`` as the form's own dataclass (its record's ``config``,
+    :mod:`swarmforage.core.registry`), or ``None`` for a form without."""
+    klass = _NOISE_FORMS.config(form)
+    if klass is None:
+        if given not in (None, {}):
+            raise ConfigError("comm.noise_params", given, f"noise form {form} has no own fields")
+        return None
+    return _own_fields("comm.noise_params", klass, given)
 
 
 @dataclass(frozen=True)
@@ -553,21 +586,7 @@ def _check_detector(vision) -> None:
             raise ConfigError(f"vision.{name}", getattr(vision, name),
                               f"is a field of the markov detector; detector {vision.detector} takes its own in "
                               "vision.detector_params (leave it at 1)")
-    if given is None:
-        given = {}
-    if isinstance(given, dict):
-        allowed = {f.name for f in fields(klass)}
-        for key in given:
-            if key not in allowed:
-                raise ConfigError(f"vision.detector_params.{key}", given[key],
-                                  "unknown field; allowed: " + ", ".join(sorted(allowed)))
-        try:
-            given = klass(**given)
-        except TypeError as exc:
-            raise ConfigError("vision.detector_params", given, str(exc)) from None
-    elif not isinstance(given, klass):
-        raise ConfigError("vision.detector_params", type(given).__name__, f"must be a {klass.__name__} or a table")
-    _set(vision, "detector_params", given)
+    _set(vision, "detector_params", _own_fields("vision.detector_params", klass, given))
 
 
 @dataclass(frozen=True)
