@@ -38,7 +38,9 @@ def test_every_command_that_reads_a_configuration_takes_plugin():
         nested = [a for a in parser._actions if a.dest == "ledger_command"]
         for p in [parser] if not nested else list(nested[0].choices.values()):
             assert any("--plugin" in a.option_strings for a in p._actions), name
-            args = p.parse_args([*_required(name), "--plugin", "x.py", "--plugin", "y"])
+            positionals = [a for a in p._actions if not a.option_strings and a.nargs is None]
+            required = _required(name) if not nested else [f"file{k}" for k in range(len(positionals))]
+            args = p.parse_args([*required, "--plugin", "x.py", "--plugin", "y"])
             assert args.plugin == ["x.py", "y"]
 
 
@@ -46,7 +48,7 @@ def _required(name: str) -> list[str]:
     """Positional and required arguments of command ``name`` (values need not exist: only parsed)."""
     return {"table": ["e.toml"], "plot": ["e.toml", "--out", "f.png"], "export": ["--out", "x.csv"],
             "view": ["r.npz", "--out", "p.html"], "animate": ["r.npz", "--out", "v.gif"], "serve": ["--store", "s"],
-            "experiment": ["e.toml"], "ledger": ["old", "new"]}.get(name, [])
+            "experiment": ["e.toml"]}.get(name, [])
 
 
 @pytest.mark.slow
