@@ -158,6 +158,7 @@ def sampling_loop(run_until) -> Callable[..., int]:
     loop = _SAMPLING_LOOPS.get(key)
     if loop is None:
         from .core.jit import kernel_jit
+        from .engine.kernel import stopped
         from .engine.state import DELIVERED, PICKED, STEP
 
         snapshot = _snapshot_kernel()
@@ -170,9 +171,9 @@ def sampling_loop(run_until) -> Callable[..., int]:
             se = st.senses
             r = 0
             k = counters[STEP]
-            while k < step_limit and counters[PICKED] < stop_count and r < rows.shape[0]:
+            while k < step_limit and not stopped(k, counters[PICKED], max_steps, stop_count) and r < rows.shape[0]:
                 k = run_until(st, pr, cs, cp, min(step_limit, (k // every + 1) * every))
-                if k % every == 0 or k >= max_steps or counters[PICKED] >= stop_count:
+                if k % every == 0 or stopped(k, counters[PICKED], max_steps, stop_count):
                     rows[r, _STEP] = k
                     rows[r, _PICKED] = counters[PICKED]
                     rows[r, _DELIVERED] = counters[DELIVERED]

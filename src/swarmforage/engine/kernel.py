@@ -62,12 +62,16 @@ from ..modes import (ACQUIRE, ATTRACTION, AVOID, DRIVE, GOAL_NEST, GOAL_POINT, H
                      SEARCH)
 from .motion import blocking_obstacle, clamp_turn, refresh_neighbours, wrap
 from .perception import make_update_vision
+from .stopping import run_stopped
 from .state import (DELIVERED, FAULT_DECISION, FAULT_HEADING, FAULT_MODE, FAULT_POINT, FAULT_SIGNAL, FAULT_TURN,
                     HOOK_ANY, HOOK_BROADCAST, HOOK_BUMPED, HOOK_DECIDE, HOOK_DELIVERED, HOOK_PICKED, PICKED, STEP)
 
 __all__ = ["Engine", "compile_engine", "begin_avoidance", "grab", "robot_output_ok", "report_fault"]
 
 ESCAPE = -4  # internal goal: the escape run after a bump, straight ahead, counting down
+
+#: the stopping rule (:func:`swarmforage.engine.stopping.run_stopped`) compiled for the run loops
+stopped = kernel_jit(run_stopped, inline="always")
 
 
 @kernel_jit
@@ -433,25 +437,6 @@ def _build(controller, noise, detector, label: str) -> Engine:
                    wk.pair_d, wk.pair_e, wk.pair_at, se.S, se.V, se.cnt)
         hear(k_step, xy, bcast, se, pc)
 
-    def step(st, pr, cs, cp):
-        """Advance the whole swarm by one time step ``dt``."""
-        counters = st.tallies.counters
-        k = counters[STEP]
-        ks = rng.step_key(pr.world.seed, k)
-        pv = pr.vision
-        if uses_vision and k % pv.vis_every == 0:
-            sw = st.swarm
-            se = st.senses
-            wk = st.work
-            update_vision(ks, sw.xy, sw.heading, sw.mode, pr.world.targets, st.targets.picked, pv.grid_nx, pv.cell,
-                          pr.world.half, pv.cell_start, pv.cell_items, pv.range2, pv.skin, pv.fov_full, pv.fov_half,
-                          pv.fov_bug, pv.detector, pv.draws, se.seen, se.seen_list, se.seen_cnt, wk.scratch, wk.cand,
-                          wk.cand_cnt, wk.cand_at)
-        if uses_sound:
-            communicate(ks, st, pr, cs, cp)
-        act_all(k, ks, st, pr, cs, cp)
-        counters[STEP] = k + 1
-
     def sense(st, pr, cs, cp):
         """The first half of the next step: phases 0 and 1 (what the robots will decide on)."""
         k = st.tallies.counters[STEP]
@@ -475,26 +460,38 @@ def _build(controller, noise, detector, label: str) -> Engine:
         act_all(k, rng.step_key(pr.world.seed, k), st, pr, cs, cp)
         counters[STEP] = k + 1
 
+    def step(st, pr, cs, cp):
+        """Advance the whole swarm by one time step ``dt``: :func:`sense`, then :func:`act`.
+
+        Built from the two halves (not a copy of their code), so that ``step`` and the step
+        API's ``sense`` + ``act`` are the same computation by construction; the halves are
+        inlined, and recomputing the step's random key in each (two integer mixes) is all it costs.
+        """
+        sense(st, pr, cs, cp)
+        act(st, pr, cs, cp)
+
     def act_sense(st, pr, cs, cp):
         """:func:`act`, then :func:`sense` of the next step unless the run stops; returns whether it sensed."""
         act(st, pr, cs, cp)
         counters = st.tallies.counters
-        if counters[STEP] < pr.world.max_steps and counters[PICKED] < pr.world.stop_count \
+        if not stopped(counters[STEP], counters[PICKED], pr.world.max_steps, pr.world.stop_count) \
                 and st.fault.fault_info[0] == 0:
             sense(st, pr, cs, cp)
             return True
         return False
 
     def run_until(st, pr, cs, cp, step_limit):
-        """Step until ``stop_count`` targets are picked or ``step_limit`` steps are done; returns the step count.
+        """Step until the stopping rule holds (:func:`stopped`) or ``step_limit`` steps are done; returns the step count.
 
         A plug-in fault (``st.fault``) ends the loop after its step; it then returns
         ``step_limit``, so that a loop around this one ends too (the caller reads the fault).
         """
         counters = st.tallies.counters
         stop_count = pr.world.stop_count
+        max_steps = pr.world.max_steps
         fault_info = st.fault.fault_info
-        while counters[STEP] < step_limit and counters[PICKED] < stop_count and fault_info[0] == 0:
+        while counters[STEP] < step_limit and not stopped(counters[STEP], counters[PICKED], max_steps, stop_count) \
+                and fault_info[0] == 0:
             step(st, pr, cs, cp)
         if fault_info[0] != 0:
             return step_limit
@@ -510,12 +507,12 @@ def _build(controller, noise, detector, label: str) -> Engine:
     act_all = kernel_jit(act_all, inline="always", label=f"act_all[{label}]")
     hear = kernel_jit(hear, inline="always", label=f"hear[{label}]")
     communicate = kernel_jit(communicate, inline="always", label=f"communicate[{label}]")
-    step = kernel_jit(step, inline="always", label=f"step[{label}]")
-    run_until = kernel_jit(run_until, label=f"run_until[{label}]")
-    # the step split in two halves, for a caller that acts between sensing and acting
-    # (swarmforage.envs); compiled on first use only, run_until does not call them
+    # the step's two halves, for a caller that acts between sensing and acting (swarmforage.envs,
+    # the step API); ``step`` is built from them
     sense = kernel_jit(sense, inline="always", label=f"sense[{label}]")
     act = kernel_jit(act, inline="always", label=f"act[{label}]")
+    step = kernel_jit(step, inline="always", label=f"step[{label}]")
+    run_until = kernel_jit(run_until, label=f"run_until[{label}]")
     act_sense = kernel_jit(act_sense, label=f"act_sense[{label}]")
     return Engine(step, run_until, sense, act, act_sense)
 
