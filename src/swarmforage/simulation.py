@@ -24,10 +24,11 @@ import numpy as np
 from .config import ConfigError, SimConfig
 from .core.errors import PluginError, plugin_raised
 from .modes import DRIVE, GOAL_NEST, HOLD, NO_OVERRIDE
+from .backend import Backend, RunViews
 from .result import RunResult
 from .version import code_version
 
-__all__ = ["simulate", "Simulation", "Progress", "NumbaBackend", "PluginError"]
+__all__ = ["simulate", "Simulation", "Progress", "NumbaBackend", "PluginError", "Backend"]
 
 #: s; a compiled call of :meth:`NumbaBackend.advance` lasts about this long at most (between
 #: a half and twice it), so that Ctrl-C and SIGTERM, which Python handles between calls, end a
@@ -63,6 +64,17 @@ def engine_for(config: SimConfig, controller):
 
     return compile_engine(controller.for_config(config), noise_form(config.comm.noise_form),
                           detector_model(config.vision.detector))
+
+
+def _takes_progress(prepare) -> bool:
+    """Whether a controller's ``prepare`` accepts a ``progress=`` callback (``prepare_progress`` is passed only then)."""
+    import inspect
+
+    try:
+        params = inspect.signature(prepare).parameters.values()
+    except (TypeError, ValueError):
+        return False
+    return any(p.name == "progress" or p.kind is p.VAR_KEYWORD for p in params)
 
 
 def _call_plugin(controller, call: str, fn, *args, **kwargs):
@@ -171,7 +183,8 @@ def _compiled_overload(dispatcher, records):
 
 
 class NumbaBackend:
-    """The compiled CPU engine (:mod:`swarmforage.engine`): ``prepare`` → ``advance``\\* → ``result``."""
+    """The compiled CPU engine (:mod:`swarmforage.engine`), a :class:`~swarmforage.backend.Backend`:
+    ``prepare`` → ``advance``\\* → ``result``; its runs are :class:`NumbaRun` (records ``st, pr, cs, cp``)."""
 
     name = "numba"
 
@@ -258,23 +271,49 @@ class NumbaBackend:
         run.check()
         return sensed
 
+    def views(self, run: NumbaRun) -> RunViews:
+        """The live arrays of the engine's records (:class:`~swarmforage.backend.RunViews`)."""
+        from .engine.state import DELIVERED
+
+        sw, se, pw = run.st.swarm, run.st.senses, run.pr.world
+        counters = run.st.tallies.counters
+        return RunViews(
+            xy=sw.xy, heading=sw.heading, mode=sw.mode, carried=sw.carried, pause_left=sw.pause_left,
+            turn_left=sw.turn_left, run_left=sw.run_left, bcast=se.bcast, curr=se.curr, dI=se.dI, cnt=se.cnt,
+            seen_cnt=se.seen_cnt, seen_list=se.seen_list, picked=run.st.targets.picked,
+            delivered=counters[DELIVERED:DELIVERED + 1], targets=pw.targets, override=sw.override,
+            override_heading=sw.override_heading, controller_state=run.cs, n=int(pw.n), T=int(pw.T), dt=float(pw.dt),
+            max_steps=int(pw.max_steps), stop_count=int(pw.stop_count), half=float(pw.half),
+            radius=float(pw.radius), capacity=int(pw.capacity))
+
     def result(self, run: NumbaRun, recording=None) -> RunResult:
         from .engine.state import DELIVERED, PICKED, STEP
 
         st, pw = run.st, run.pr.world
         tg, ta = st.targets, st.tallies
-        stop_count = pw.stop_count
-        times = np.sort(tg.pick_time[np.isfinite(tg.pick_time)])
-        # the time metric follows run.stop_fraction: the time of the stopping pick
-        t_stop = float(times[stop_count - 1]) if len(times) >= stop_count else None
-        picked = int(ta.counters[PICKED])
-        return RunResult(
-            t_90=t_stop, t_end=int(ta.counters[STEP]) * pw.dt, censored=picked < stop_count, picked=picked,
-            delivered=int(ta.counters[DELIVERED]), pick_times=tg.pick_time.copy(), picked_by=tg.picked_by.copy(),
-            robot_distance=ta.dist.copy(), robot_picks=ta.picks.copy(), time_in_state=ta.tis * pw.dt,
-            broadcast_time=ta.bct * pw.dt, steps=int(ta.counters[STEP]), seed=run.seed, config=run.config,
-            version=code_version(), recording=recording,
-        )
+        return run_result(run.config, run.seed, steps=int(ta.counters[STEP]), picked=int(ta.counters[PICKED]),
+                          delivered=int(ta.counters[DELIVERED]), pick_time=tg.pick_time, picked_by=tg.picked_by,
+                          dist=ta.dist, picks=ta.picks, tis=ta.tis, bct=ta.bct, dt=pw.dt, stop_count=pw.stop_count,
+                          recording=recording)
+
+
+def run_result(config: SimConfig, seed: int, *, steps: int, picked: int, delivered: int, pick_time: np.ndarray,
+               picked_by: np.ndarray, dist: np.ndarray, picks: np.ndarray, tis: np.ndarray, bct: np.ndarray,
+               dt: float, stop_count: int, recording=None) -> RunResult:
+    """The :class:`~swarmforage.result.RunResult` of a run's tallies (any backend's; arrays are copied).
+
+    ``t_90`` is the time of the ``stop_count``-th pick (``run.stop_fraction`` of the targets:
+    90 % by default), ``None`` if fewer were picked (``censored``); ``time_in_state`` and
+    ``broadcast_time`` are the step tallies ``tis``, ``bct`` times ``dt`` (s).
+    """
+    times = np.sort(pick_time[np.isfinite(pick_time)])
+    t_stop = float(times[stop_count - 1]) if len(times) >= stop_count else None
+    return RunResult(
+        t_90=t_stop, t_end=steps * dt, censored=picked < stop_count, picked=picked, delivered=delivered,
+        pick_times=pick_time.copy(), picked_by=picked_by.copy(), robot_distance=dist.copy(),
+        robot_picks=picks.copy(), time_in_state=tis * dt, broadcast_time=bct * dt, steps=steps, seed=seed,
+        config=config, version=code_version(), recording=recording,
+    )
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -323,11 +362,12 @@ class Simulation:
         prepared = None
         if self.controller.prepare is not None:
             options = {"routes": routes} if routes is not None else {}
-            if prepare_progress is not None:
+            if prepare_progress is not None and _takes_progress(self.controller.prepare):
                 options["progress"] = prepare_progress
             prepared = _call_plugin(self.controller, "prepare(config)", self.controller.prepare, config, **options)
         self.backend = backend or NumbaBackend()
         self._run = self.backend.prepare(config, self.seed, self.controller, prepared)
+        self._views = self.backend.views(self._run)  # live arrays, the same for the whole run
         self._collector = None
         if collect is not None:  # per-step data (swarmforage.collect): sampled at step 0 and every k steps
             from .collect import Collector, as_collect
@@ -337,14 +377,21 @@ class Simulation:
             self._collector = Collector(spec, self)
             self._collector.sample(self)
 
+    @property
+    def backend_run(self):
+        """The backend's prepared run (for :class:`NumbaBackend` a :class:`NumbaRun`: the engine's records
+        ``st, pr, cs, cp``). For code that drives one backend's records itself — ``swarmforage.envs``
+        steps them from its own compiled loop; everything else goes through the backend's methods."""
+        return self._run
+
     # -- running ----------------------------------------------------------------
     @property
     def max_steps(self) -> int:
-        return self._run.pr.world.max_steps
+        return self._views.max_steps
 
     @property
     def stop_count(self) -> int:
-        return self._run.pr.world.stop_count
+        return self._views.stop_count
 
     @property
     def step_count(self) -> int:
@@ -354,7 +401,9 @@ class Simulation:
     @property
     def done(self) -> bool:
         """Whether the stopping rule holds: ``stop_count`` targets picked, or the time limit reached."""
-        return self.step_count >= self.max_steps or self.picked_count >= self.stop_count
+        from .engine.stopping import run_stopped
+
+        return run_stopped(self.step_count, self.picked_count, self.max_steps, self.stop_count)
 
     def advance(self, steps: int = 1, *, sense: bool = False) -> int:
         """Advance by up to ``steps`` steps (fewer if the run stops); returns the steps made.
@@ -392,7 +441,7 @@ class Simulation:
         NumPy work; run after every :meth:`advance` with ``check_plugins=True``.
         """
         name = self.controller.name
-        pw = self._run.pr.world
+        pw = self._views
         at = f"after step {self.step_count} (t = {self.time:g} s)"
         pos = self.positions
         lim = pw.half - pw.radius + 1e-9
@@ -428,9 +477,8 @@ class Simulation:
         if c is None:
             self.backend.advance(self._run, limit)
             return
-        if c.in_kernel and hasattr(self.backend, "advance_collecting"):  # built-ins only: sampled by the kernel
-            self.backend.advance_collecting(self._run, limit, c)
-            return
+        if c.in_kernel and self.backend.advance_collecting(self._run, limit, c) is not None:
+            return  # built-in reporters only, sampled inside the backend's loop (where it can)
         k = self.step_count
         while k < limit and not self.done:
             k = self.backend.advance(self._run, min(limit, (k // c.every + 1) * c.every))
@@ -467,12 +515,13 @@ class Simulation:
         robots in committed motion (pick stop, pause, turn, escape run) or parked do not —
         and only to that step; the controller is not called for those robots.
         """
-        ov = self._run.st.swarm.override
-        oh = self._run.st.swarm.override_heading
-        n = self._run.pr.world.n
+        v = self._views
+        ov = v.override
+        oh = v.override_heading
+        n = v.n
         if not isinstance(decision, (int, np.integer)) or not (
-                decision in (GOAL_NEST, DRIVE, HOLD) or 0 <= decision < self._run.pr.world.T):
-            raise ConfigError("decision", decision, f"must be a target index 0..{self._run.pr.world.T - 1}, "
+                decision in (GOAL_NEST, DRIVE, HOLD) or 0 <= decision < v.T):
+            raise ConfigError("decision", decision, f"must be a target index 0..{v.T - 1}, "
                               "GOAL_NEST, DRIVE or HOLD")
         if heading is not None and not (isinstance(heading, (int, float, np.integer, np.floating))
                                         and not isinstance(heading, bool) and math.isfinite(heading)
@@ -497,64 +546,64 @@ class Simulation:
     @property
     def time(self) -> float:
         """Simulated seconds so far."""
-        return self.step_count * self._run.pr.world.dt
+        return self.step_count * self._views.dt
 
     @property
     def positions(self) -> np.ndarray:
         """(n, 2) m."""
-        return _readonly(self._run.st.swarm.xy.T)
+        return _readonly(self._views.xy.T)
 
     @property
     def headings(self) -> np.ndarray:
         """(n,) rad in [−π, π)."""
-        return _readonly(self._run.st.swarm.heading)
+        return _readonly(self._views.heading)
 
     @property
     def modes(self) -> np.ndarray:
         """(n,) codes of :data:`swarmforage.modes.STATE_NAMES`."""
-        return _readonly(self._run.st.swarm.mode)
+        return _readonly(self._views.mode)
 
     @property
     def carried(self) -> np.ndarray:
         """(n,) targets each robot carries."""
-        return _readonly(self._run.st.swarm.carried)
+        return _readonly(self._views.carried)
 
     @property
     def broadcasts(self) -> np.ndarray:
         """(n,) signal of the last step: 0 silent, 1 repulsion, 2 attraction."""
-        return _readonly(self._run.st.senses.bcast)
+        return _readonly(self._views.bcast)
 
     @property
     def intensities(self) -> np.ndarray:
         """(n, 2) filtered intensities (repulsion, attraction) at the last closed filter block."""
-        return _readonly(self._run.st.senses.curr.T)
+        return _readonly(self._views.curr.T)
 
     @property
     def intensity_changes(self) -> np.ndarray:
         """(n, 2) ΔI of the last closed block (what RepAtt's gains follow)."""
-        return _readonly(self._run.st.senses.dI.T)
+        return _readonly(self._views.dI.T)
 
     @property
     def heard(self) -> np.ndarray:
         """(n, 2) sources heard (repulsion, attraction) in the last hearing phase."""
-        return _readonly(self._run.st.senses.cnt.T)
+        return _readonly(self._views.cnt.T)
 
     @property
     def found(self) -> np.ndarray:
         """(n,) targets each robot sees now (the ``found`` of SPEC §3)."""
-        return _readonly(self._run.st.senses.seen_cnt)
+        return _readonly(self._views.seen_cnt)
 
     @property
     def seen_table(self) -> np.ndarray:
         """(n, T) target indices: row i's first ``found[i]`` entries are the targets robot i sees (in the engine's order)."""
-        return _readonly(self._run.st.senses.seen_list)
+        return _readonly(self._views.seen_list)
 
     @property
     def deciding(self) -> np.ndarray:
         """(n,) bool: robots that decide in the next act phase (no pick stop, pause, committed turn or escape run; not parked)."""
         from .modes import AVOID, PARKED, PICK
 
-        sw = self._run.st.swarm
+        sw = self._views
         m = sw.mode
         return ((m != PARKED) & (m != PICK) & (sw.pause_left == 0) & (sw.turn_left == 0.0)
                 & ~((m == AVOID) & (sw.run_left > 0.0)))
@@ -562,7 +611,7 @@ class Simulation:
     @property
     def controller_state(self):
         """The controller's own state record (its per-robot arrays, writable: a controller fed from Python reads them)."""
-        return self._run.cs
+        return self._views.controller_state
 
     @property
     def controller_views(self) -> dict[str, np.ndarray]:
@@ -583,19 +632,19 @@ class Simulation:
                 else:
                     out[prefix + name] = _readonly(np.asarray(value))
 
-        add("", self._run.cs)
+        add("", self._views.controller_state)
         return out
 
     @property
     def seen(self) -> list[np.ndarray]:
         """Per robot, the indices of the targets it sees now."""
-        se = self._run.st.senses
+        se = self._views
         return [_readonly(se.seen_list[i, :se.seen_cnt[i]]) for i in range(se.seen_cnt.shape[0])]
 
     @property
     def picked(self) -> np.ndarray:
         """(T,) bool, targets picked so far."""
-        return _readonly(self._run.st.targets.picked.astype(bool))
+        return _readonly(self._views.picked.astype(bool))
 
     @property
     def picked_count(self) -> int:
@@ -604,24 +653,25 @@ class Simulation:
     @property
     def delivered_count(self) -> int:
         """Targets delivered to the nest so far."""
-        return int(self._run.st.tallies.counters[2])  # engine.state.DELIVERED
+        return int(self._views.delivered[0])
 
     @property
     def targets(self) -> np.ndarray:
         """(T, 2) m."""
-        return _readonly(self._run.pr.world.targets)
+        return _readonly(self._views.targets)
 
     def snapshot(self) -> tuple:
         """(step, positions, headings, modes, carried, broadcasts, picked) copies, as a recording frame."""
-        sw = self._run.st.swarm
+        sw = self._views
         return (self.step_count, sw.xy.T.copy(), sw.heading.copy(), sw.mode.astype(np.int8),
-                sw.carried.astype(np.int16), self._run.st.senses.bcast.astype(np.int8),
-                self._run.st.targets.picked.astype(bool))
+                sw.carried.astype(np.int16), self._views.bcast.astype(np.int8),
+                self._views.picked.astype(bool))
 
 
 def simulate(config: SimConfig, seed: int, *, record_every: float | None = None,
              progress: Callable[[Progress], None] | None = None, progress_every: float = 50.0,
-             routes: np.ndarray | None = None, backend=None, collect=None, check_plugins: bool = False) -> RunResult:
+             routes: np.ndarray | None = None, backend=None, collect=None, check_plugins: bool = False,
+             prepare_progress=None) -> RunResult:
     """Run one simulation to its stopping rule (SPEC §6): a loop over :class:`Simulation`.
 
     Parameters
@@ -634,7 +684,9 @@ def simulate(config: SimConfig, seed: int, *, record_every: float | None = None,
     routes : for the ``alns`` controller, a ``(n, L)`` waypoint array (see
         :mod:`swarmforage.planning`). When omitted, the controller's preparation step plans
         them (ALNS, cached on disk) before the run starts.
-    backend : the backend (default :class:`NumbaBackend`).
+    backend : the backend (a :class:`~swarmforage.backend.Backend`; default :class:`NumbaBackend`).
+    prepare_progress : told the progress of the controller's preparation step, if it takes a
+        ``progress=`` callback (the route planner's ``progress(done, total, best_makespan_s, elapsed_s)``).
     collect : per-step data: every this many steps (int), or a :class:`swarmforage.collect.Collect`;
         the long DataFrame is ``result.collected`` (not part of the result's JSON, which is unchanged).
     check_plugins : also run the costly plug-in checks (:meth:`Simulation.check_state`) after every
@@ -646,7 +698,8 @@ def simulate(config: SimConfig, seed: int, *, record_every: float | None = None,
     if record_every is not None:
         if not (isinstance(record_every, (int, float)) and record_every > 0 and math.isfinite(record_every)):
             raise ConfigError("record_every", record_every, "must be a positive number of seconds")
-    sim = Simulation(config, seed, routes=routes, backend=backend, collect=collect, check_plugins=check_plugins)
+    sim = Simulation(config, seed, routes=routes, backend=backend, collect=collect, check_plugins=check_plugins,
+                     prepare_progress=prepare_progress)
     dt = config.run.dt
     chunk = sim.max_steps
     if check_plugins:

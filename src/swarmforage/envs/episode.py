@@ -237,7 +237,7 @@ class Worlds:
             sim = Simulation(self.config, seeds[b], controller=self.controller)
             sim.controller_state.learner[:] = self.learners
             sim.sense()  # the first observation: what the robots decide on in step 0
-            run = sim._run  # the backend's records, which the compiled step drives from here on
+            run = sim.backend_run  # the backend's records (NumbaRun), which the compiled step drives from here on
             rec = (run.st, run.pr, run.cs, run.cp)
             if b < len(self._list):
                 self._list[b] = rec
