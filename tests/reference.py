@@ -97,6 +97,12 @@ def limit(a: float, m: float) -> float:
 # --------------------------------------------------------------------------- the step
 def reference_step(s: dict, p: dict) -> None:
     """Advance state ``s`` (dict of arrays, modified in place) by one step under params ``p``."""
+    reference_sense(s, p)
+    reference_act(s, p)
+
+
+def reference_sense(s: dict, p: dict) -> None:
+    """The first half of a step: vision, then broadcast and hear (the step count does not change)."""
     n, T = p["n"], p["T"]
     k = int(s["counters"][0])
     seed = int(p["seed"])
@@ -168,6 +174,13 @@ def reference_step(s: dict, p: dict) -> None:
                 s["blk_cnt"][i] = 0
                 s["nblocks"][i] += 1
 
+
+def reference_act(s: dict, p: dict) -> None:
+    """The second half of the step :func:`reference_sense` began: every robot acts, the step count rises."""
+    n = p["n"]
+    k = int(s["counters"][0])
+    seed = int(p["seed"])
+    robots = [RefRng(seed, k, i) for i in range(n)]
     # 3. act
     for i in range(n):
         s["tis"][i, s["mode"][i]] += 1

@@ -140,7 +140,7 @@ def _check_grid_size(axes: Mapping[str, Any], reps: Any) -> None:
 def sweep(base: SimConfig, axes: Mapping[str, list], reps: int = 3, *, workers: int | None = None,
           store: str | Path | None = None, executor: str = "local", scheduler: str | None = None,
           name: str = "sweep", max_time: float | None = None, progress: bool = True, collect=None,
-          metrics=None):
+          metrics=None, backend=None):
     """Run ``reps`` repetitions of every point of the grid ``axes`` over ``base``; one DataFrame row per run.
 
     Parameters
@@ -161,6 +161,8 @@ def sweep(base: SimConfig, axes: Mapping[str, list], reps: int = 3, *, workers: 
         with its ``run_key``, labels, ``rep`` and ``seed`` (as ``Store.collected()`` reads it).
     metrics : names of registered metrics (:func:`swarmforage.register_metric`) to compute for each
         run, as columns; default every registered metric.
+    backend : the :class:`swarmforage.backend.Backend` the runs use (default the numba engine); it is
+        sent to the workers (an instance of a class in an importable module pickles by reference).
     """
     from .executors import make_executor
     from .experiments.base import GridOptions
@@ -183,8 +185,9 @@ def sweep(base: SimConfig, axes: Mapping[str, list], reps: int = 3, *, workers: 
     functions = [(m, get_metric(m)) for m in metric_names]
     experiment = user_experiment({"experiment": {"name": name, "reps": reps}, "base": base.to_dict(),
                                   "axes": {k: list(v) for k, v in axes.items()}}, source="sweep()")
-    if collect is not None or functions:
-        experiment = dataclasses.replace(experiment, run=SimulationWithExtras(collect, functions, named_by(base, axes)))
+    if collect is not None or functions or backend is not None:
+        experiment = dataclasses.replace(experiment, run=SimulationWithExtras(collect, functions, named_by(base, axes),
+                                                                              backend))
     options = GridOptions(max_time=max_time)
     specs = experiment.specs(options)
     runner = make_executor(executor, workers, scheduler)

@@ -38,10 +38,11 @@ class SimulationWithExtras:
     (``{name: float | None}``). The collection spec, the metric functions and the plug-ins the
     runs name (:class:`swarmforage.plugins.Plugins`, registered in the worker before its first
     run) travel by value (cloudpickle), so functions defined in a notebook reach spawned and
-    Dask workers.
+    Dask workers. ``backend`` (a :class:`swarmforage.backend.Backend`, default the numba one)
+    travels the same way: an instance of a class in an importable module pickles by reference.
     """
 
-    def __init__(self, collect=None, metrics=(), plugins=None):
+    def __init__(self, collect=None, metrics=(), plugins=None, backend=None):
         import cloudpickle
 
         from ..core.errors import ConfigError
@@ -49,7 +50,7 @@ class SimulationWithExtras:
 
         plugins = plugins or Plugins()
         try:
-            self.payload = cloudpickle.dumps((collect, list(metrics), plugins))
+            self.payload = cloudpickle.dumps((collect, list(metrics), plugins, backend))
         except Exception as exc:
             sent = ["the collection"] * (collect is not None) + [f"metric {m}" for m, _ in metrics] + plugins.names
             raise ConfigError("sweep", ", ".join(sent),
@@ -75,9 +76,9 @@ class SimulationWithExtras:
         if self._loaded is None:
             self._loaded = pickle.loads(self.payload)
             register(self._loaded[2])
-        collect, metrics, _ = self._loaded
+        collect, metrics, _, backend = self._loaded
         config = SimConfig.from_dict(json.loads(config_json))
-        result = simulate(config, int(seed), collect=collect)
+        result = simulate(config, int(seed), collect=collect, backend=backend)
         extras: dict[str, object] = {}
         if collect is not None:
             from ..collect import columns_from_frame, encode_collected
