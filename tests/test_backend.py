@@ -113,3 +113,38 @@ def test_sweep_runs_the_given_backend_in_its_workers(tmp_path):
     with pytest.raises(RuntimeError, match="RefusingBackend.prepare was called"):
         sweep(small(), {"run.max_time": [60.0]}, reps=1, workers=1, progress=False, store=tmp_path / "r.sqlite",
               backend=RefusingBackend())
+
+
+def test_sweep_of_alns_plans_in_the_controllers_preparation_once_per_layout(tmp_path, monkeypatch):
+    """Python ``sweep()`` of a route-following config: no pre-planning by a caller, the controller's
+    ``prepare`` plans (through the plan cache) — one plan for the one layout of 4 runs."""
+    from swarmforage import sweep
+
+    monkeypatch.setenv("SWARMFORAGE_CACHE", str(tmp_path / "plans"))  # the workers inherit it
+    cfg = small().replace(controller={"kind": "alns", "plan_iterations": 30})
+    frame = sweep(cfg, {"run.max_time": [60.0, 120.0]}, reps=2, workers=1, progress=False,
+                  store=tmp_path / "alns.sqlite")
+    assert len(frame) == 4 and (frame["picked"] > 0).all()
+    assert len(list((tmp_path / "plans").glob("*.json"))) == 1
+    row = frame.iloc[0]
+    again = simulate(cfg.replace(run={"max_time": float(row["run.max_time"])}), int(row["seed"]))
+    assert again.t_90 == (None if np.isnan(row["t_90"]) else row["t_90"]) and again.picked == row["picked"]
+
+
+def test_cli_run_alns_plans_through_the_controller(tmp_path, monkeypatch):
+    """``swarmforage run`` of alns: the same preparation step (no "alns" special case), the same result as Python."""
+    import os
+    import subprocess
+    import sys
+
+    cfg = small().replace(controller={"kind": "alns", "plan_iterations": 30})
+    path = tmp_path / "c.toml"
+    path.write_text(cfg.to_toml())
+    monkeypatch.setenv("SWARMFORAGE_CACHE", str(tmp_path / "plans"))  # this process's run and the CLI's
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    out = subprocess.run([sys.executable, "-m", "swarmforage", "run", "--config", str(path), "--seed", "4", "--json"],
+                         capture_output=True, text=True, env=env, check=True)
+    got = json.loads(out.stdout)
+    want = json.loads(simulate(cfg, 4).to_json())
+    assert got["t_90"] == want["t_90"] and got["picked"] == want["picked"]
+    assert len(list((tmp_path / "plans").glob("*.json"))) == 1

@@ -164,27 +164,28 @@ def cmd_run(args) -> int:
         from ..collect import check_collect_out
 
         check_collect_out(args.collect, args.collect_out, args.json)
-    routes = None
-    if config.controller.kind == "alns":  # the route controller's preparation step, showing the planner's progress
-        from ..controllers import get_controller
-        from .plan import PlanProgress
+    # the controller's preparation step (e.g. alns plans its routes) runs inside simulate, as from
+    # Python; a step that takes ``progress`` is shown the planner's progress bar
+    from ..controllers import get_controller
+    from .plan import PlanProgress
 
-        prepare = get_controller("alns").prepare
-        if prepare is None:  # the route controller plans in its preparation step
-            raise RuntimeError("the alns controller has no preparation step")
-        printer = None if args.json else PlanProgress()
-        try:
-            routes = prepare(config, progress=printer)
-        finally:
-            if printer is not None:
-                printer.finish()
-    progress = None if args.json else RunProgress(config)
+    printer = None if args.json or get_controller(config.controller.kind).prepare is None else PlanProgress()
+    bar = None if args.json else RunProgress(config)
+
+    def progress(p) -> None:  # the run's bar follows the planner's
+        if printer is not None:
+            printer.finish()
+        if bar is not None:
+            bar(p)
+
     try:
-        result = simulate(config, args.seed, record_every=record_every, progress=progress, routes=routes,
-                          collect=args.collect)
+        result = simulate(config, args.seed, record_every=record_every, progress=None if args.json else progress,
+                          collect=args.collect, prepare_progress=printer)
     finally:
-        if progress is not None:
-            progress.close()
+        if printer is not None:
+            printer.finish()
+        if bar is not None:
+            bar.close()
     if args.collect_out:
         from ..collect import write_collected
 
