@@ -62,16 +62,18 @@ from ..modes import (ACQUIRE, ATTRACTION, AVOID, DRIVE, GOAL_NEST, GOAL_POINT, H
                      SEARCH)
 from .motion import blocking_obstacle, clamp_turn, refresh_neighbours, wrap
 from .perception import make_update_vision
-from .stopping import run_stopped
+from .stopping import run_stopped, stop_reason
 from .state import (DELIVERED, FAULT_DECISION, FAULT_HEADING, FAULT_MODE, FAULT_POINT, FAULT_SIGNAL, FAULT_TURN,
                     HOOK_ANY, HOOK_BROADCAST, HOOK_BUMPED, HOOK_DECIDE, HOOK_DELIVERED, HOOK_PICKED, PICKED, STEP)
 
-__all__ = ["Engine", "compile_engine", "begin_avoidance", "grab", "robot_output_ok", "report_fault"]
+__all__ = ["Engine", "compile_engine", "stopped", "stop_reason_kernel", "begin_avoidance", "grab", "robot_output_ok", "report_fault"]
 
 ESCAPE = -4  # internal goal: the escape run after a bump, straight ahead, counting down
 
 #: the stopping rule (:func:`swarmforage.engine.stopping.run_stopped`) compiled for the run loops
 stopped = kernel_jit(run_stopped, inline="always")
+#: why a run stops (:func:`swarmforage.engine.stopping.stop_reason`) compiled, for the environments' status
+stop_reason_kernel = kernel_jit(stop_reason, inline="always")
 
 
 @kernel_jit

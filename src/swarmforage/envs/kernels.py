@@ -29,6 +29,7 @@ import numpy as np
 from numba import njit
 
 from ..core.jit import stable_dispatcher
+from ..engine.kernel import stop_reason_kernel as stop_reason
 from ..modes import ACQUIRE, AVOID, HOME, PARKED, PICK, SEARCH
 from .controller import GO_HOME, KEEP, TARGET, TUMBLE
 
@@ -278,13 +279,8 @@ def make_stepper(engine):
                 steps[b] = 0
             observe_world(st, pr, cs, until_decision, only_learners, obs[b], scaled, sigma_r, sigma_a, found_scale)
             mask_world(st, pr, cs, until_decision, only_learners, mask[b], n_signals)
-            counters = st.tallies.counters
-            if counters[_PICKED] >= pr.world.stop_count:
-                status[b] = 1
-            elif counters[_STEP] >= pr.world.max_steps:
-                status[b] = 2
-            else:
-                status[b] = 0
+            counters = st.tallies.counters  # status: 0 running, 1 stop_count picked, 2 time limit (engine.stopping)
+            status[b] = stop_reason(counters[_STEP], counters[_PICKED], pr.world.max_steps, pr.world.stop_count)
 
     step_worlds.__qualname__ = f"envs_{engine_tag(engine)}.step_worlds"  # numba names its cache index after it
     return stable_dispatcher(njit(cache=True)(step_worlds), f"envs.step_worlds[{engine_tag(engine)}]")
