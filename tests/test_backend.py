@@ -148,3 +148,36 @@ def test_cli_run_alns_plans_through_the_controller(tmp_path, monkeypatch):
     want = json.loads(simulate(cfg, 4).to_json())
     assert got["t_90"] == want["t_90"] and got["picked"] == want["picked"]
     assert len(list((tmp_path / "plans").glob("*.json"))) == 1
+
+
+def test_simulation_reaches_the_run_only_through_the_protocol():
+    """No method of Simulation or simulate reads a backend's records (``.st``/``.pr``/``.cs``/``.cp``) or probes it."""
+    import ast
+    import inspect
+
+    from swarmforage import simulation
+
+    tree = ast.parse(inspect.getsource(simulation))
+    users = [n for n in tree.body if isinstance(n, (ast.ClassDef, ast.FunctionDef))
+             and n.name in ("Simulation", "simulate", "_recording")]
+    assert len(users) == 3
+    for node in users:
+        for sub in ast.walk(node):
+            if isinstance(sub, ast.Attribute):
+                assert sub.attr not in ("st", "pr", "cs", "cp"), f"{node.name} reads .{sub.attr} (line {sub.lineno})"
+            if isinstance(sub, ast.Call) and isinstance(sub.func, ast.Name) and sub.func.id == "hasattr":
+                assert "backend" not in ast.unparse(sub), f"{node.name} probes the backend (line {sub.lineno})"
+
+
+def test_every_step_api_call_runs_on_the_second_backend():
+    from swarmforage.modes import DRIVE
+
+    sim = Simulation(small(), 3, backend=NumpyBackend(), check_plugins=True)
+    sim.advance(50, sense=True)
+    sim.override([0, 2], DRIVE, heading=0.5)
+    sim.advance(1)
+    frame = sim.snapshot()
+    assert frame[0] == 51 and frame[1].shape == (4, 2)
+    assert sim.controller_views and all(not v.flags.writeable for v in sim.controller_views.values())
+    assert len(sim.seen) == 4 and sim.intensities.shape == (4, 2) and sim.heard.shape == (4, 2)
+    sim.check_state()
