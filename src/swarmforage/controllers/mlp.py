@@ -24,6 +24,16 @@ environments' timing, docs/envs.md); a parked robot is silent.
 
 No allocation in :func:`decide`: the inputs, hidden activations and outputs of each robot
 live in its preallocated rows of the state ``cs`` (:class:`MLPState`), where tests read them.
+
+Speed (docs/design_evolve.md, "Speed"): :func:`params` compiles the weights into their
+nonzero entries, row by row in the dense order (``h_idx``/``h_cnt``, ``o_idx``/``o_cnt``),
+and :func:`forward` sums only those, each sum started from the bias and added in ascending
+index as the dense product does: a term ``0·x`` (``x`` finite) adds an exact zero, so the
+outputs are the dense ones to the bit (up to the sign of a zero, which no comparison sees).
+An input that no hidden unit weighs (all of its column of ``W_h`` zero) is not computed
+and stays 0 in ``cs.x`` (the ``need_*`` flags); a hidden unit that no output weighs stays 0
+in ``cs.h``. The hand-set network weighs four inputs of fifteen, so it skips the ΔI tanh's,
+the bearings' square roots and cos/sin; a dense (evolved, random) network computes all.
 """
 
 from __future__ import annotations
@@ -51,6 +61,17 @@ class MLPParams(NamedTuple):
     inv_di: float  # 1 / di_scale
     inv_range: float  # 1/m, 1 / vision range
     inv_half: float  # 1/m, 2 / arena side
+    h_idx: np.ndarray  # (hidden, N_INPUTS) int64: the inputs of each hidden row with a nonzero weight, ascending
+    h_cnt: np.ndarray  # (hidden,) int64: how many (0 for a hidden unit no output weighs: not evaluated)
+    o_idx: np.ndarray  # (N_OUTPUTS, hidden) int64: the hidden units of each output row with a nonzero weight
+    o_cnt: np.ndarray  # (N_OUTPUTS,) int64: how many
+    h_used: np.ndarray  # (hidden,) bool: some output weighs the unit
+    need_di: bool  # inputs 0-1 weighed
+    need_target: bool  # inputs 5-7 weighed
+    need_nest: bool  # inputs 10-12 weighed
+    need_trig: bool  # the heading's cos/sin needed (bearings 6, 7, 11, 12)
+    need_rare: bool  # input 13 weighed
+    need_noise: bool  # input 14 weighed
 
 
 class MLPState(NamedTuple):
@@ -66,8 +87,27 @@ def params(config, prepared=None) -> MLPParams:
     c = config.controller
     rows = np.array([r for r in c.weights[:c.hidden]], dtype=np.float64).reshape(c.hidden, N_INPUTS + 1)
     out = np.array([r for r in c.weights[c.hidden:]], dtype=np.float64).reshape(N_OUTPUTS, c.hidden + 1)
+    h_used = (out[:, :c.hidden] != 0.0).any(axis=0)
+    h_idx, h_cnt = _nonzero_rows(rows[:, :N_INPUTS])
+    h_cnt[~h_used] = 0
+    o_idx, o_cnt = _nonzero_rows(out[:, :c.hidden] * h_used)
+    weighed = (rows[h_used, :N_INPUTS] != 0.0).any(axis=0)
     return MLPParams(w_h=rows, w_o=out, inv_di=1.0 / c.di_scale, inv_range=1.0 / config.vision.range_m,
-                     inv_half=2.0 / config.world.arena_side)
+                     inv_half=2.0 / config.world.arena_side, h_idx=h_idx, h_cnt=h_cnt, o_idx=o_idx, o_cnt=o_cnt,
+                     h_used=h_used, need_di=bool(weighed[0:2].any()), need_target=bool(weighed[5:8].any()),
+                     need_nest=bool(weighed[10:13].any()), need_trig=bool(weighed[[6, 7, 11, 12]].any()),
+                     need_rare=bool(weighed[13]), need_noise=bool(weighed[14]))
+
+
+def _nonzero_rows(w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per row of ``w``: the column indices of its nonzero entries, ascending (padded with 0), and their count."""
+    idx = np.zeros(w.shape, dtype=np.int64)
+    cnt = np.zeros(w.shape[0], dtype=np.int64)
+    for r in range(w.shape[0]):
+        nz = np.flatnonzero(w[r] != 0.0)
+        idx[r, :nz.size] = nz
+        cnt[r] = nz.size
+    return idx, cnt
 
 
 def state(config, cp, n: int, T: int) -> MLPState:
@@ -79,74 +119,98 @@ def state(config, cp, n: int, T: int) -> MLPState:
 
 @kernel_jit(inline="always")
 def inputs(i, k_step, st, pr, cs, cp):
-    """Write robot ``i``'s network inputs into ``cs.x[i]`` (the table of :mod:`swarmforage.mlp_config`)."""
+    """Write robot ``i``'s network inputs into ``cs.x[i]`` (the table of :mod:`swarmforage.mlp_config`).
+
+    Inputs no hidden unit weighs (``cp.need_*`` false) are skipped and stay 0. Returns the
+    nearest seen target (−1: none), which the decision needs whatever the network weighs.
+    """
     x = cs.x
     sw = st.swarm
     se = st.senses
-    wk = st.work
     px = sw.xy[0, i]
     py = sw.xy[1, i]
-    h = sw.heading[i]
-    if wk.trig_h[i] == h:  # the engine's cache of the heading's cos/sin (kept while a robot drives straight)
-        c = wk.cos_h[i]
-        s = wk.sin_h[i]
-    else:
-        c = math.cos(h)
-        s = math.sin(h)
-    x[i, 0] = math.tanh(se.dI[0, i] * cp.inv_di)
-    x[i, 1] = math.tanh(se.dI[1, i] * cp.inv_di)
+    c = 0.0
+    s = 0.0
+    if cp.need_trig:
+        wk = st.work
+        h = sw.heading[i]
+        if wk.trig_h[i] == h:  # the engine's cache of the heading's cos/sin (kept while a robot drives straight)
+            c = wk.cos_h[i]
+            s = wk.sin_h[i]
+        else:
+            c = math.cos(h)
+            s = math.sin(h)
+    if cp.need_di:
+        x[i, 0] = math.tanh(se.dI[0, i] * cp.inv_di)
+        x[i, 1] = math.tanh(se.dI[1, i] * cp.inv_di)
     x[i, 2] = 1.0 if se.cnt[0, i] > 0 else 0.0
     x[i, 3] = 1.0 if se.cnt[1, i] > 0 else 0.0
     f = se.seen_cnt[i]
     x[i, 4] = f / (1.0 + f)
     t = nearest_seen(i, st, pr)
-    x[i, 5] = 0.0
-    x[i, 6] = 0.0
-    x[i, 7] = 0.0
-    if t >= 0:
-        # bearing b of (dx, dy) relative to the heading: cos b = (d·u)/|d|, sin b = (u × d)/|d|, u = (cos h, sin h)
-        dx = pr.world.targets[t, 0] - px
-        dy = pr.world.targets[t, 1] - py
-        d = math.sqrt(dx * dx + dy * dy)
-        x[i, 5] = d * cp.inv_range
-        if d > 0.0:
-            x[i, 6] = (c * dy - s * dx) / d
-            x[i, 7] = (c * dx + s * dy) / d
+    if cp.need_target:
+        x[i, 5] = 0.0
+        x[i, 6] = 0.0
+        x[i, 7] = 0.0
+        if t >= 0:
+            # bearing b of (dx, dy) relative to the heading: cos b = (d·u)/|d|, sin b = (u × d)/|d|, u = (cos h, sin h)
+            dx = pr.world.targets[t, 0] - px
+            dy = pr.world.targets[t, 1] - py
+            d = math.sqrt(dx * dx + dy * dy)
+            x[i, 5] = d * cp.inv_range
+            if d > 0.0:
+                x[i, 6] = (c * dy - s * dx) / d
+                x[i, 7] = (c * dx + s * dy) / d
     x[i, 8] = sw.carried[i] / pr.world.capacity
     avoided = st.tallies.tis[i, AVOID]
     x[i, 9] = 1.0 if avoided != cs.avoided[i] else 0.0
     cs.avoided[i] = avoided
-    d = math.sqrt(px * px + py * py)
-    x[i, 10] = d * cp.inv_half
-    if d > 0.0:  # the nest is at (-px, -py) from the robot
-        x[i, 11] = (s * px - c * py) / d
-        x[i, 12] = -(c * px + s * py) / d
-    else:
-        x[i, 11] = 0.0
-        x[i, 12] = 0.0
-    kr = rng.robot_key(k_step, i)
-    x[i, 13] = -math.log(1.0 - rng.uniform(kr, rng.TUMBLE, 0)) / RARE_SCALE
-    x[i, 14] = 2.0 * rng.uniform(kr, rng.TUMBLE, 1) - 1.0
+    if cp.need_nest:
+        d = math.sqrt(px * px + py * py)
+        x[i, 10] = d * cp.inv_half
+        if d > 0.0:  # the nest is at (-px, -py) from the robot
+            x[i, 11] = (s * px - c * py) / d
+            x[i, 12] = -(c * px + s * py) / d
+        else:
+            x[i, 11] = 0.0
+            x[i, 12] = 0.0
+    if cp.need_rare or cp.need_noise:
+        kr = rng.robot_key(k_step, i)
+        if cp.need_rare:
+            x[i, 13] = -math.log(1.0 - rng.uniform(kr, rng.TUMBLE, 0)) / RARE_SCALE
+        if cp.need_noise:
+            x[i, 14] = 2.0 * rng.uniform(kr, rng.TUMBLE, 1) - 1.0
     return t
 
 
 @kernel_jit(inline="always")
 def forward(i, cs, cp):
-    """``cs.o[i] = W_o·[tanh(W_h·[cs.x[i]; 1]); 1]``, the hidden activations kept in ``cs.h[i]``."""
+    """``cs.o[i] = W_o·[tanh(W_h·[cs.x[i]; 1]); 1]``, the hidden activations kept in ``cs.h[i]``.
+
+    Each sum starts from its bias and adds the row's nonzero terms in ascending index
+    (``cp.h_idx``, ``cp.o_idx``): the dense product's value, its zero terms left out.
+    """
     x = cs.x
     hid = cs.h
     o = cs.o
     w_h = cp.w_h
     w_o = cp.w_o
+    h_idx = cp.h_idx
+    h_cnt = cp.h_cnt
+    o_idx = cp.o_idx
+    o_cnt = cp.o_cnt
     n_hidden = w_h.shape[0]
     for j in range(n_hidden):
-        a = w_h[j, N_INPUTS]
-        for q in range(N_INPUTS):
-            a += w_h[j, q] * x[i, q]
-        hid[i, j] = math.tanh(a)
+        if cp.h_used[j]:
+            a = w_h[j, N_INPUTS]
+            for q in range(h_cnt[j]):
+                k = h_idx[j, q]
+                a += w_h[j, k] * x[i, k]
+            hid[i, j] = math.tanh(a)
     for m in range(N_OUTPUTS):
         a = w_o[m, n_hidden]
-        for j in range(n_hidden):
+        for q in range(o_cnt[m]):
+            j = o_idx[m, q]
             a += w_o[m, j] * hid[i, j]
         o[i, m] = a
 
