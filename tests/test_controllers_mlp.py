@@ -184,3 +184,54 @@ def test_config_round_trips_and_validates():
     with pytest.raises(ConfigError, match=r"controller.weights = '5 numbers'"):
         unflatten([0.0] * 5, 3)
     assert MLPConfig(hidden=2).weights == ((0.0,) * 16,) * 2 + ((0.0,) * 3,) * 8
+
+
+def test_a_sparse_network_skips_its_zero_weights_and_unweighed_inputs_without_changing_a_decision():
+    """The compiled forward pass sums only the nonzero weights (controllers.mlp, "Speed"); inputs no
+    hidden unit weighs are not computed (they stay 0): outputs and choices equal the dense NumPy network."""
+    g = np.random.default_rng(11)
+    hidden = 5
+    w = np.array(flatten(random_config(6, hidden=hidden, scale=1.5).controller.weights))
+    rows = [list(r) for r in unflatten(w * (g.random(w.size) < 0.5), hidden)]
+    for q in (0, 1, 6, 7, 11, 13):  # unweigh ΔI_r, ΔI_a, the bearings' sines and cosines' halves, rare
+        for j in range(hidden):
+            rows[j][q] = 0.0
+    for m in range(N_OUTPUTS):
+        rows[hidden + m][2] = 0.0  # hidden unit 2 feeds no output
+    cfg = SimConfig.from_dict({"controller": {"kind": "mlp", "hidden": hidden, "weights": rows},
+                               "comm": {"noise": 0.5, "queue": 4}, "run": {"max_time": 3600.0}})
+    weighed = (np.array(rows[:hidden])[:, :N_INPUTS] != 0).any(axis=0)
+    assert weighed.sum() >= 6
+    skipped = np.zeros(N_INPUTS, dtype=bool)
+    skipped[[0, 1, 13]] = True  # whole input groups no hidden unit weighs (6, 7, 11 are computed with their group)
+    decided = 0
+    for robots, x, o, cs, sim, before in rollout(cfg, seed=5, steps=800):
+        np.testing.assert_allclose(cs.x[robots][:, ~skipped], x[:, ~skipped], rtol=0, atol=1e-9)
+        assert (cs.x[robots][:, skipped] == 0.0).all()
+        np.testing.assert_allclose(cs.o[robots], o, rtol=1e-9, atol=1e-9)
+        for r, i in enumerate(robots):
+            m = clear_argmax(o[r, :4])
+            if m is not None:
+                assert cs.choice[i] == m
+        decided += robots.size
+    assert decided > 300
+
+
+def test_the_compiled_tanh_is_exactly_one_from_the_saturation_bound_on():
+    """controllers.mlp.TANH_ONE: the forward pass writes ±1 without calling tanh for |a| ≥ TANH_ONE,
+    exact only if the compiled tanh returns ±1 there (libm's does from ≈ 19.06; above 22 it is constant)."""
+    from numba import njit
+
+    from swarmforage.controllers.mlp import TANH_ONE
+
+    @njit
+    def off_one(lo, hi, n):
+        bad = 0
+        for k in range(n + 1):
+            a = lo + (hi - lo) * k / n
+            if math.tanh(a) != 1.0 or math.tanh(-a) != -1.0:
+                bad += 1
+        return bad
+
+    assert off_one(TANH_ONE, 23.0, 1_000_000) == 0
+    assert math.tanh(TANH_ONE - 0.1) != 1.0  # the bound is not far above where tanh saturates

@@ -34,6 +34,11 @@ An input that no hidden unit weighs (all of its column of ``W_h`` zero) is not c
 and stays 0 in ``cs.x`` (the ``need_*`` flags); a hidden unit that no output weighs stays 0
 in ``cs.h``. The hand-set network weighs four inputs of fifteen, so it skips the ΔI tanh's,
 the bearings' square roots and cos/sin; a dense (evolved, random) network computes all.
+Two more exact savings on the tanh's, the controller's largest cost: ΔI changes only when a
+filter block closes (every ``comm.queue`` steps), so tanh(ΔI/di_scale) is recomputed only
+when ΔI differs from the value it was computed from (``cs.di_last``); and a hidden unit's
+tanh(a) is ±1 without a call where |a| ≥ :data:`TANH_ONE` (the double nearest tanh(a)
+is ±1 there, tests/test_controllers_mlp.py checks the compiled tanh on a grid).
 """
 
 from __future__ import annotations
@@ -50,9 +55,13 @@ from ..mlp_config import ANGLE_OUT, N_INPUTS, N_OUTPUTS, RARE_SCALE, SIGNAL_OUT,
 from ..modes import ACQUIRE, AVOID, DRIVE, GOAL_NEST, HOLD, HOME, PARKED, SEARCH, SILENT
 from .base import Controller, at_home, commit_turn, deliver, nearest_seen
 
-__all__ = ["CONTROLLER", "MLPParams", "MLPState", "params", "state", "decide", "broadcast", "inputs", "forward"]
+__all__ = ["CONTROLLER", "MLPParams", "MLPState", "params", "state", "decide", "broadcast", "inputs", "forward",
+           "TANH_ONE"]
 
 ACQUIRE_OUT, NEST_OUT, DRIVE_OUT, TURN_OUT = 0, 1, 2, 3
+#: |a| from which tanh(a) rounds to ±1 in double: 1 − tanh(a) ≈ 2e^(−2a) is below 2^−54 (half an
+#: ulp under 1) for a > 55·ln 2 / 2 ≈ 19.06; libm's tanh returns exactly 1.0 from 19.1 on (tested)
+TANH_ONE = 19.1
 
 
 class MLPParams(NamedTuple):
@@ -81,6 +90,7 @@ class MLPState(NamedTuple):
     choice: np.ndarray  # (n,) int64 motion chosen at its last decision (-1: none yet)
     signal: np.ndarray  # (n,) int64 signal it broadcasts (modes.SILENT, REPULSION, ATTRACTION)
     avoided: np.ndarray  # (n,) int64 its steps in AVOID (Tallies.tis) at its last decision
+    di_last: np.ndarray  # (2, n) the ΔI that x[:, 0:2] were computed from (NaN: not yet)
 
 
 def params(config, prepared=None) -> MLPParams:
@@ -114,7 +124,7 @@ def state(config, cp, n: int, T: int) -> MLPState:
     hidden = cp.w_h.shape[0]
     return MLPState(x=np.zeros((n, N_INPUTS)), h=np.zeros((n, hidden)), o=np.zeros((n, N_OUTPUTS)),
                     choice=np.full(n, -1, dtype=np.int64), signal=np.zeros(n, dtype=np.int64),
-                    avoided=np.zeros(n, dtype=np.int64))
+                    avoided=np.zeros(n, dtype=np.int64), di_last=np.full((2, n), np.nan))
 
 
 @kernel_jit(inline="always")
@@ -140,9 +150,13 @@ def inputs(i, k_step, st, pr, cs, cp):
         else:
             c = math.cos(h)
             s = math.sin(h)
-    if cp.need_di:
-        x[i, 0] = math.tanh(se.dI[0, i] * cp.inv_di)
-        x[i, 1] = math.tanh(se.dI[1, i] * cp.inv_di)
+    if cp.need_di:  # ΔI moves once per filter block: its tanh is kept in between
+        di_last = cs.di_last
+        for k in range(2):
+            v = se.dI[k, i]
+            if v != di_last[k, i]:
+                x[i, k] = math.tanh(v * cp.inv_di)
+                di_last[k, i] = v
     x[i, 2] = 1.0 if se.cnt[0, i] > 0 else 0.0
     x[i, 3] = 1.0 if se.cnt[1, i] > 0 else 0.0
     f = se.seen_cnt[i]
@@ -206,7 +220,12 @@ def forward(i, cs, cp):
             for q in range(h_cnt[j]):
                 k = h_idx[j, q]
                 a += w_h[j, k] * x[i, k]
-            hid[i, j] = math.tanh(a)
+            if a >= TANH_ONE:
+                hid[i, j] = 1.0
+            elif a <= -TANH_ONE:
+                hid[i, j] = -1.0
+            else:
+                hid[i, j] = math.tanh(a)
     for m in range(N_OUTPUTS):
         a = w_o[m, n_hidden]
         for q in range(o_cnt[m]):
