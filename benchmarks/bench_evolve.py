@@ -1,13 +1,16 @@
 """Neuroevolution: the mlp controller's speed, the evolution's throughput, and an evolved network beside the study's.
 
-    .venv/bin/python benchmarks/bench_evolve.py [--seconds 5] [--generations 12] [--popsize 8] [--reps 2]
-                                                [--validate 10] [--workers N] [--max-time 3000] [--compare]
-                                                [--store evolve-bench.sqlite] [--skip-speed]
+    .venv/bin/python benchmarks/bench_evolve.py [--seconds 5] [--pairs 5] [--generations 12] [--popsize 8]
+                                                [--reps 2] [--validate 10] [--workers N] [--max-time 3000]
+                                                [--compare] [--store evolve-bench.sqlite] [--skip-speed | --speed-only]
 
 1. Speed (one process, warm numba cache): robot-steps/s of complete simulations of the standard
    scenario (One50m, 36 robots, N100-Q40) under RepAtt and under the mlp controller (the
-   hand-set network, and a random 8-hidden-unit one), interleaved in two rounds, best of two;
-   printed with the ratio to RepAtt's (target >= 0.5).
+   hand-set network, a random 8-hidden-unit one, and the evolved network of
+   examples/evolve/best.toml), in ``--pairs`` rounds of alternating pairs: each mlp
+   measurement right after its own RepAtt one, so both share the machine's load of that
+   minute. Printed: per network the median rate and the median of the pairs' ratios to
+   RepAtt (target >= 0.5), with the load average before and after.
 2. ``--compare``: CMA-ES and OpenAI-ES on the same budget (same generations × popsize, same
    instances and seeds), each validated; the validated scores and wall times printed (how
    the default method was picked, docs/design.md).
@@ -54,27 +57,42 @@ def rate(config, seconds: float) -> float:
     return steps / (time.perf_counter() - t0)
 
 
-def speed(seconds: float, max_time: float) -> float:
+def speed(seconds: float, max_time: float, pairs: int = 5) -> float:
+    """Print the mlp networks' robot-steps/s beside RepAtt's (alternating pairs); return RepAtt's median rate."""
     from swarmforage import SimConfig
     from swarmforage.mlp_config import n_weights, unflatten
 
     g = np.random.default_rng(0)
     run = {"max_time": max_time}
+    repatt = SimConfig.from_dict({"run": run})
+    best = SimConfig.loads((ROOT / "examples" / "evolve" / "best.toml").read_text()).replace(run=run)
     configs = {
-        "repatt N100-Q40": SimConfig.from_dict({"run": run}),
         "mlp hand-set (h4)": SimConfig.from_dict({"controller": {"kind": "mlp"}, "run": run}),
         "mlp random (h8)": SimConfig.from_dict({"controller": {"kind": "mlp", "hidden": 8, "weights": [
             list(r) for r in unflatten(g.normal(0, 1, n_weights(8)), 8)]}, "run": run}),
+        "mlp evolved (h4)": best,
     }
+    print(f"  load average before: {' '.join(f'{v:.2f}' for v in os.getloadavg())}", flush=True)
+    base: list[float] = []
     rates: dict[str, list[float]] = {k: [] for k in configs}
-    for _ in range(2):
+    ratios: dict[str, list[float]] = {k: [] for k in configs}
+    for p in range(pairs):
         for k, c in configs.items():
-            rates[k].append(rate(c, seconds))
-    base = max(rates["repatt N100-Q40"])
+            r0 = rate(repatt, seconds)
+            r1 = rate(c, seconds)
+            base.append(r0)
+            rates[k].append(r1)
+            ratios[k].append(r1 / r0)
+        print(f"  pair round {p + 1}/{pairs}: " + "  ".join(f"{k.split()[1]} {ratios[k][-1]:.2f}" for k in configs),
+              flush=True)
+    med = float(np.median(base))
+    print(f"  {'repatt N100-Q40':18s} {med / 1e6:6.2f} M robot-steps/s (median of {len(base)})", flush=True)
     for k in configs:
-        best = max(rates[k])
-        print(f"  {k:18s} {best / 1e6:6.2f} M robot-steps/s (best of 2)  {best / base:5.2f} x RepAtt", flush=True)
-    return base
+        print(f"  {k:18s} {float(np.median(rates[k])) / 1e6:6.2f} M robot-steps/s (median of {pairs})  "
+              f"{float(np.median(ratios[k])):5.2f} x RepAtt (median of {pairs} pairs; "
+              f"range {min(ratios[k]):.2f}-{max(ratios[k]):.2f})", flush=True)
+    print(f"  load average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}", flush=True)
+    return med
 
 
 def robot_steps(store: Path, experiments: list[str], n_robots: int, dt: float) -> int:
@@ -97,6 +115,7 @@ def t_interval(x: np.ndarray) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--seconds", type=float, default=5.0, help="seconds per speed measurement")
+    ap.add_argument("--pairs", type=int, default=5, help="rounds of alternating RepAtt / mlp speed pairs")
     ap.add_argument("--generations", type=int, default=12)
     ap.add_argument("--popsize", type=int, default=8)
     ap.add_argument("--reps", type=int, default=2, help="repetitions per world per generation")
@@ -106,6 +125,7 @@ def main() -> None:
     ap.add_argument("--store", default=None, help="ledger (default: a new one in the current folder)")
     ap.add_argument("--compare", action="store_true", help="also compare CMA-ES and OpenAI-ES on the same budget")
     ap.add_argument("--skip-speed", action="store_true")
+    ap.add_argument("--speed-only", action="store_true", help="only step 1 (the kernel speed)")
     ap.add_argument("--out", default="evolve-bench", help="folder for best.toml and fitness.png")
     args = ap.parse_args()
 
@@ -116,7 +136,9 @@ def main() -> None:
     repatt_rate = math.nan
     if not args.skip_speed:
         print("1. kernel speed (One50m, 36 robots, one process)", flush=True)
-        repatt_rate = speed(args.seconds, args.max_time)
+        repatt_rate = speed(args.seconds, args.max_time, args.pairs)
+        if args.speed_only:
+            return
     store = Path(args.store or f"evolve-bench-{os.getpid()}.sqlite")
     base = SimConfig.from_dict({"controller": {"kind": "mlp"}, "comm": {"noise": 1.0, "queue": 40},
                                 "run": {"max_time": args.max_time}})
