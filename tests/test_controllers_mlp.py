@@ -235,3 +235,40 @@ def test_the_compiled_tanh_is_exactly_one_from_the_saturation_bound_on():
 
     assert off_one(TANH_ONE, 23.0, 1_000_000) == 0
     assert math.tanh(TANH_ONE - 0.1) != 1.0  # the bound is not far above where tanh saturates
+
+
+def test_decide_every_k_evaluates_the_network_at_every_kth_decision_and_holds_the_choice_between():
+    """controller.decide_every = 4: each robot's network is evaluated at its 1st, 5th, 9th … decision
+    (cs.evals = ceil(decisions / 4)); between, its inputs, outputs and choice are those of the last evaluation."""
+    base = random_config(2, hidden=6, scale=1.5)
+    cfg = base.replace(controller={"decide_every": 4})
+    n = cfg.swarm.n_robots
+    decisions = np.zeros(n, dtype=np.int64)
+    held = 0
+    sim = Simulation(cfg, 12)
+    sim.sense()
+    for _ in range(600):
+        robots = np.flatnonzero(sim.deciding)
+        before = sim.controller_state.x.copy(), sim.controller_state.choice.copy()
+        sim.advance(1)
+        cs = sim.controller_state
+        for i in robots:
+            if decisions[i] % 4:  # a held decision: nothing re-evaluated
+                assert (cs.x[i] == before[0][i]).all() and cs.choice[i] == before[1][i]
+                held += 1
+        decisions[robots] += 1
+        np.testing.assert_array_equal(cs.evals, (decisions + 3) // 4)
+        sim.sense()
+    assert held > 300
+    assert SimConfig.loads(cfg.to_toml()) == cfg
+
+
+def test_decide_every_keeps_existing_keys_and_validates():
+    cfg = SimConfig.from_dict({"controller": {"kind": "mlp"}})
+    assert "decide_every" not in cfg.to_dict()["controller"]  # an added field: left out of the key at 1
+    assert cfg.replace(controller={"decide_every": 1}).key() == cfg.key()
+    assert cfg.replace(controller={"decide_every": 3}).key() != cfg.key()
+    with pytest.raises(ConfigError, match=r"controller.decide_every = 0"):
+        MLPConfig(decide_every=0)
+    with pytest.raises(ConfigError, match=r"controller.decide_every"):
+        MLPConfig(decide_every=1.5)

@@ -46,7 +46,7 @@ from __future__ import annotations
 
 import math
 import numbers
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Iterable, Sequence
 
 from .core.errors import ConfigError
@@ -66,6 +66,9 @@ ANGLE_OUT = 4  # index of the turn-angle output
 SIGNAL_OUT = 5  # first of the three signal logits
 RARE_SCALE = 4.0  # rare = -ln(1 - u) / RARE_SCALE
 MAX_HIDDEN = 64
+#: the marker of config.added_field (config.ADDED; config imports this module, so it is spelled here):
+#: a field added after keys existed, left out of the key while it equals its default
+_ADDED = {"swarmforage_added": True}
 
 
 def n_weights(hidden: int) -> int:
@@ -131,13 +134,17 @@ class MLPConfig:
 
     ``hidden`` hidden tanh units (1 … 64); ``weights`` the rows of the network (module
     docstring; empty: :func:`hand_weights`, or all zeros below 4 hidden units); ``di_scale``
-    the ΔI that maps to tanh(1) (the same units as ΔI, SPEC §4).
+    the ΔI that maps to tanh(1) (the same units as ΔI, SPEC §4); ``decide_every`` the control
+    period k in decisions (an integer ≥ 1): a robot evaluates its network at every k-th of its
+    decisions and holds its last choice in between (a held ``turn`` drives straight on, the
+    turn having been made; the signal is held). 1, the default, evaluates it at every decision.
     """
 
     kind: str = "mlp"
     hidden: int = 4
     weights: tuple = ()
     di_scale: float = 1.0
+    decide_every: int = field(default=1, metadata=_ADDED)
 
     def __post_init__(self):
         if isinstance(self.hidden, bool) or not isinstance(self.hidden, numbers.Integral) \
@@ -145,6 +152,10 @@ class MLPConfig:
             raise ConfigError("controller.hidden", self.hidden, f"must be an integer in [1, {MAX_HIDDEN}]")
         object.__setattr__(self, "hidden", int(self.hidden))
         object.__setattr__(self, "di_scale", _check_scale("di_scale", self.di_scale))
+        if isinstance(self.decide_every, bool) or not isinstance(self.decide_every, numbers.Integral) \
+                or self.decide_every < 1:
+            raise ConfigError("controller.decide_every", self.decide_every, "must be an integer >= 1 (decisions)")
+        object.__setattr__(self, "decide_every", int(self.decide_every))
         h = self.hidden
         widths = [N_INPUTS + 1] * h + [h + 1] * N_OUTPUTS
         rows = self.weights

@@ -81,6 +81,7 @@ class MLPParams(NamedTuple):
     need_trig: bool  # the heading's cos/sin needed (bearings 6, 7, 11, 12)
     need_rare: bool  # input 13 weighed
     need_noise: bool  # input 14 weighed
+    every: int  # controller.decide_every: the network is evaluated at every ``every``-th decision
 
 
 class MLPState(NamedTuple):
@@ -91,6 +92,8 @@ class MLPState(NamedTuple):
     signal: np.ndarray  # (n,) int64 signal it broadcasts (modes.SILENT, REPULSION, ATTRACTION)
     avoided: np.ndarray  # (n,) int64 its steps in AVOID (Tallies.tis) at its last decision
     di_last: np.ndarray  # (2, n) the ΔI that x[:, 0:2] were computed from (NaN: not yet)
+    wait: np.ndarray  # (n,) int64 decisions left holding its choice before the next evaluation
+    evals: np.ndarray  # (n,) int64 network evaluations so far
 
 
 def params(config, prepared=None) -> MLPParams:
@@ -106,7 +109,7 @@ def params(config, prepared=None) -> MLPParams:
                      inv_half=2.0 / config.world.arena_side, h_idx=h_idx, h_cnt=h_cnt, o_idx=o_idx, o_cnt=o_cnt,
                      h_used=h_used, need_di=bool(weighed[0:2].any()), need_target=bool(weighed[5:8].any()),
                      need_nest=bool(weighed[10:13].any()), need_trig=bool(weighed[[6, 7, 11, 12]].any()),
-                     need_rare=bool(weighed[13]), need_noise=bool(weighed[14]))
+                     need_rare=bool(weighed[13]), need_noise=bool(weighed[14]), every=c.decide_every)
 
 
 def _nonzero_rows(w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -124,7 +127,8 @@ def state(config, cp, n: int, T: int) -> MLPState:
     hidden = cp.w_h.shape[0]
     return MLPState(x=np.zeros((n, N_INPUTS)), h=np.zeros((n, hidden)), o=np.zeros((n, N_OUTPUTS)),
                     choice=np.full(n, -1, dtype=np.int64), signal=np.zeros(n, dtype=np.int64),
-                    avoided=np.zeros(n, dtype=np.int64), di_last=np.full((2, n), np.nan))
+                    avoided=np.zeros(n, dtype=np.int64), di_last=np.full((2, n), np.nan),
+                    wait=np.zeros(n, dtype=np.int64), evals=np.zeros(n, dtype=np.int64))
 
 
 @kernel_jit(inline="always")
@@ -236,20 +240,33 @@ def forward(i, cs, cp):
 
 @kernel_jit(inline="always")
 def decide(i, k_step, st, pr, cs, cp):
-    """Evaluate the network for robot ``i`` and act on its motion choice; keep its signal (module docstring)."""
-    t = inputs(i, k_step, st, pr, cs, cp)
-    forward(i, cs, cp)
+    """Evaluate the network for robot ``i`` and act on its motion choice; keep its signal (module docstring).
+
+    With ``decide_every`` k > 1 the network is evaluated at every k-th decision of the robot;
+    in between it acts on its held choice (a held turn drives on) and keeps its signal.
+    """
     o = cs.o
-    m = 0
-    for q in range(1, 4):
-        if o[i, q] > o[i, m]:
-            m = q
-    s = 0
-    for q in range(1, 3):
-        if o[i, SIGNAL_OUT + q] > o[i, SIGNAL_OUT + s]:
-            s = q
-    cs.choice[i] = m
-    cs.signal[i] = s
+    if cp.every > 1 and cs.wait[i] > 0:
+        cs.wait[i] -= 1
+        m = cs.choice[i]
+        if m == TURN_OUT:
+            m = DRIVE_OUT
+        t = nearest_seen(i, st, pr)
+    else:
+        t = inputs(i, k_step, st, pr, cs, cp)
+        forward(i, cs, cp)
+        m = 0
+        for q in range(1, 4):
+            if o[i, q] > o[i, m]:
+                m = q
+        s = 0
+        for q in range(1, 3):
+            if o[i, SIGNAL_OUT + q] > o[i, SIGNAL_OUT + s]:
+                s = q
+        cs.choice[i] = m
+        cs.signal[i] = s
+        cs.evals[i] += 1
+        cs.wait[i] = cp.every - 1
     sw = st.swarm
     if m == ACQUIRE_OUT and t >= 0 and sw.carried[i] < pr.world.capacity:
         sw.mode[i] = ACQUIRE
