@@ -82,6 +82,7 @@ class MLPParams(NamedTuple):
     need_rare: bool  # input 13 weighed
     need_noise: bool  # input 14 weighed
     every: int  # controller.decide_every: the network is evaluated at every ``every``-th decision
+    sparse: bool  # some weight of a weighed unit is zero: forward sums the index lists, else the dense rows
 
 
 class MLPState(NamedTuple):
@@ -109,7 +110,8 @@ def params(config, prepared=None) -> MLPParams:
                      inv_half=2.0 / config.world.arena_side, h_idx=h_idx, h_cnt=h_cnt, o_idx=o_idx, o_cnt=o_cnt,
                      h_used=h_used, need_di=bool(weighed[0:2].any()), need_target=bool(weighed[5:8].any()),
                      need_nest=bool(weighed[10:13].any()), need_trig=bool(weighed[[6, 7, 11, 12]].any()),
-                     need_rare=bool(weighed[13]), need_noise=bool(weighed[14]), every=c.decide_every)
+                     need_rare=bool(weighed[13]), need_noise=bool(weighed[14]), every=c.decide_every,
+                     sparse=bool((h_cnt < N_INPUTS).any() or (o_cnt < c.hidden).any()))
 
 
 def _nonzero_rows(w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -218,12 +220,17 @@ def forward(i, cs, cp):
     o_idx = cp.o_idx
     o_cnt = cp.o_cnt
     n_hidden = w_h.shape[0]
+    sparse = cp.sparse
     for j in range(n_hidden):
         if cp.h_used[j]:
             a = w_h[j, N_INPUTS]
-            for q in range(h_cnt[j]):
-                k = h_idx[j, q]
-                a += w_h[j, k] * x[i, k]
+            if sparse:
+                for q in range(h_cnt[j]):
+                    k = h_idx[j, q]
+                    a += w_h[j, k] * x[i, k]
+            else:  # every weight nonzero: the same sum without the index list
+                for k in range(N_INPUTS):
+                    a += w_h[j, k] * x[i, k]
             if a >= TANH_ONE:
                 hid[i, j] = 1.0
             elif a <= -TANH_ONE:
@@ -232,9 +239,13 @@ def forward(i, cs, cp):
                 hid[i, j] = math.tanh(a)
     for m in range(N_OUTPUTS):
         a = w_o[m, n_hidden]
-        for q in range(o_cnt[m]):
-            j = o_idx[m, q]
-            a += w_o[m, j] * hid[i, j]
+        if sparse:
+            for q in range(o_cnt[m]):
+                j = o_idx[m, q]
+                a += w_o[m, j] * hid[i, j]
+        else:
+            for j in range(n_hidden):
+                a += w_o[m, j] * hid[i, j]
         o[i, m] = a
 
 
