@@ -7,7 +7,7 @@
 1. Speed (one process, warm numba cache): robot-steps/s of complete simulations of the standard
    scenario (One50m, 36 robots, N100-Q40) under RepAtt and under the mlp controller (the
    hand-set network, a random 8-hidden-unit one, and the evolved network of
-   examples/evolve/best.toml), in ``--pairs`` rounds of alternating pairs: each mlp
+   examples/evolve/best.toml, also with ``controller.decide_every = 4``), in ``--pairs`` rounds of alternating pairs: each mlp
    measurement right after its own RepAtt one, so both share the machine's load of that
    minute. Printed: per network the median rate and the median of the pairs' ratios to
    RepAtt (target >= 0.5), with the load average before and after.
@@ -71,6 +71,7 @@ def speed(seconds: float, max_time: float, pairs: int = 5) -> float:
         "mlp random (h8)": SimConfig.from_dict({"controller": {"kind": "mlp", "hidden": 8, "weights": [
             list(r) for r in unflatten(g.normal(0, 1, n_weights(8)), 8)]}, "run": run}),
         "mlp evolved (h4)": best,
+        "mlp evolved k=4": best.replace(controller={"decide_every": 4}),  # a control period of 4 decisions
     }
     print(f"  load average before: {' '.join(f'{v:.2f}' for v in os.getloadavg())}", flush=True)
     base: list[float] = []
@@ -83,7 +84,7 @@ def speed(seconds: float, max_time: float, pairs: int = 5) -> float:
             base.append(r0)
             rates[k].append(r1)
             ratios[k].append(r1 / r0)
-        print(f"  pair round {p + 1}/{pairs}: " + "  ".join(f"{k.split()[1]} {ratios[k][-1]:.2f}" for k in configs),
+        print(f"  pair round {p + 1}/{pairs}: " + "  ".join(f"{k[4:]} {ratios[k][-1]:.2f}" for k in configs),
               flush=True)
     med = float(np.median(base))
     print(f"  {'repatt N100-Q40':18s} {med / 1e6:6.2f} M robot-steps/s (median of {len(base)})", flush=True)
