@@ -18,14 +18,14 @@ $(STAMP): pyproject.toml
 
 # The rl-train extra for examples/rl (PPO) and its test: Stable-Baselines3 on a CPU-only PyTorch.
 # torch's wheel lists the CUDA libraries as requirements (gigabytes); --no-deps leaves them out,
-# then its pure-Python needs are installed by name. Without this, tests/test_envs_example.py skips.
+# then its pure-Python needs are installed by name (SB3's own are in [all]). Without this,
+# tests/test_envs_example.py skips.
 RL_STAMP := $(VENV)/.installed-rl-train
 install-rl-train: $(RL_STAMP)
 
 $(RL_STAMP): $(STAMP)
-	$(BIN)/python -m pip install -q --no-deps 'torch>=2.3'
+	$(BIN)/python -m pip install -q --no-deps 'torch>=2.3' 'stable-baselines3>=2.3'
 	$(BIN)/python -m pip install -q filelock fsspec jinja2 networkx sympy typing-extensions
-	$(BIN)/python -m pip install -q -e '.[all,test,rl-train]'
 	touch $(RL_STAMP)
 
 demo: install
