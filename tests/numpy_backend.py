@@ -33,7 +33,7 @@ class NumpyRun:
         from swarmforage.engine.state import build_params, initial_state
 
         self.config, self.seed, self.controller = config, seed, controller
-        pr = build_params(config, seed)
+        pr = build_params(config, seed, controller.committed_motion)
         st = initial_state(config, pr)
         cp = controller.params(config, prepared)
         cs = controller.state(config, cp, pr.world.n, pr.world.T)
