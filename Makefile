@@ -16,16 +16,16 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install -q -e '.[all,test]'
 	touch $(STAMP)
 
-# The rl-train extra for examples/rl (PPO) and its test: Stable-Baselines3 on a CPU-only PyTorch.
-# torch's wheel lists the CUDA libraries as requirements (gigabytes); --no-deps leaves them out,
-# then its pure-Python needs are installed by name (SB3's own are in [all]). Without this,
-# tests/test_envs_example.py skips.
+# The rl-train extra for examples/rl (PPO) and its test: Stable-Baselines3 on PyTorch, the
+# CPU-only build where the package index has it (TORCH_CPU; PyPI's default torch brings gigabytes
+# of CUDA libraries, installed only as the fallback). Without this, tests/test_envs_example.py skips.
+TORCH_CPU ?= torch==2.13.0+cpu
 RL_STAMP := $(VENV)/.installed-rl-train
 install-rl-train: $(RL_STAMP)
 
 $(RL_STAMP): $(STAMP)
-	$(BIN)/python -m pip install -q --no-deps 'torch>=2.3' 'stable-baselines3>=2.3'
-	$(BIN)/python -m pip install -q filelock fsspec jinja2 networkx sympy typing-extensions
+	$(BIN)/python -m pip install -q '$(TORCH_CPU)' || $(BIN)/python -m pip install -q 'torch>=2.3'
+	$(BIN)/python -m pip install -q -e '.[all,test,rl-train]'
 	touch $(RL_STAMP)
 
 demo: install
