@@ -57,15 +57,20 @@ def bench_single(config: SimConfig, seconds: float) -> tuple[float, float]:
     actions = rng.integers(0, env.action_space.n, 1 << 20)
     k = [0]
 
+    done_steps = [0]  # simulation steps of the episodes ended so far (an episode ends: reset, go on)
+
     def step():
-        env.step(int(actions[k[0] & 0xFFFFF]))
+        _, _, terminated, truncated, _ = env.step(int(actions[k[0] & 0xFFFFF]))
         k[0] += 1
+        if terminated or truncated:
+            done_steps[0] += env.sim.step_count
+            env.reset(seed=1 + k[0])
 
     for _ in range(200):
         step()
-    s0 = env.sim.step_count
+    s0 = done_steps[0] + env.sim.step_count
     n, dt = _timed(step, seconds)
-    return n / dt, (env.sim.step_count - s0) * config.swarm.n_robots / dt
+    return n / dt, (done_steps[0] + env.sim.step_count - s0) * config.swarm.n_robots / dt
 
 
 def bench_parallel(config: SimConfig, seconds: float) -> tuple[float, float]:
@@ -74,14 +79,19 @@ def bench_parallel(config: SimConfig, seconds: float) -> tuple[float, float]:
     n_actions = env.action_space(env.possible_agents[0]).n
     env.reset(seed=1)
 
+    done_steps = [0]  # simulation steps of the episodes ended so far (an episode ends: reset, go on)
+
     def step():
         env.step(dict(zip(env.agents, rng.integers(0, n_actions, len(env.agents)).tolist())))
+        if not env.agents:
+            done_steps[0] += env.sim.step_count
+            env.reset(seed=1 + done_steps[0])
 
     for _ in range(200):
         step()
-    s0 = env.sim.step_count
+    s0 = done_steps[0] + env.sim.step_count
     n, dt = _timed(step, seconds)
-    return n / dt, (env.sim.step_count - s0) * config.swarm.n_robots / dt
+    return n / dt, (done_steps[0] + env.sim.step_count - s0) * config.swarm.n_robots / dt
 
 
 def bench_batched(env, seconds: float, shape, n_robots: int) -> tuple[float, float]:
