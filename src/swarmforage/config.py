@@ -523,6 +523,22 @@ def _check_noise_params(form: str, given):
     return _own_fields("comm.noise_params", klass, given)
 
 
+def read_toml(path: str | Path, what: str) -> dict[str, Any]:
+    """The table of the TOML file ``path``; a :class:`ConfigError` on ``what`` (``"spec file"``,
+    ``"experiment file"``, ...) naming the file and why when it cannot be read, is not UTF-8 text or
+    is not valid TOML."""
+    try:
+        text = Path(path).read_text()
+    except UnicodeDecodeError:
+        raise ConfigError(what, str(path), "must be a UTF-8 text TOML file (this is not text)") from None
+    except OSError as exc:
+        raise ConfigError(what, str(path), f"must be a readable TOML file ({exc.strerror})") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(what, str(path), f"must be valid TOML ({exc})") from None
+
+
 @dataclass(frozen=True)
 class VisionConfig:
     """The detector (SPEC §3) and the geometry of the view.

@@ -46,7 +46,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from ..config import ConfigError, SimConfig
+from ..config import ConfigError, SimConfig, read_toml
 from ..controllers.mlp_config import flatten, unflatten
 
 __all__ = ["evolve", "EvolveResult", "METHODS", "NAMESPACE", "VALIDATION_NAMESPACE", "CMA", "OpenAIES",
@@ -390,17 +390,8 @@ def load_evolve_spec(path: str | Path) -> dict[str, Any]:
     Returns ``{"base": SimConfig, "instances": ..., **evolve table}``; a bad key or value is a
     :class:`ConfigError` naming it.
     """
-    import tomllib
-
     p = Path(path)
-    try:
-        data = tomllib.loads(p.read_text())
-    except UnicodeDecodeError:
-        raise ConfigError("spec file", str(path), "must be a UTF-8 text TOML file (this is not text)") from None
-    except OSError as exc:
-        raise ConfigError("spec file", str(path), f"must be a readable TOML file ({exc.strerror})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError("spec file", str(path), f"must be valid TOML ({exc})") from None
+    data = read_toml(p, "spec file")
     unknown = set(data) - {"evolve", "instances", "base"}
     if unknown:
         raise ConfigError("spec", sorted(unknown)[0], "unknown table; allowed: evolve, instances, base")

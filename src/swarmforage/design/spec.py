@@ -32,11 +32,10 @@ Only ``budget`` (or ``--budget``), ``[space]`` and ``[instances]`` are required.
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 from typing import Any
 
-from ..config import ConfigError, SimConfig
+from ..config import ConfigError, SimConfig, read_toml
 from .racing import RaceSettings
 from .space import Integer, Real
 
@@ -51,14 +50,7 @@ _RANGE_KEYS = ("real", "integer", "log")
 def load_tune_spec(path: str | Path) -> dict[str, Any]:
     """Read a spec file into the keyword arguments of :func:`swarmforage.tune` (module docstring)."""
     p = Path(path)
-    try:
-        data = tomllib.loads(p.read_text())
-    except UnicodeDecodeError:
-        raise ConfigError("spec file", str(path), "must be a UTF-8 text TOML file (this is not text)") from None
-    except OSError as exc:
-        raise ConfigError("spec file", str(path), f"must be a readable TOML file ({exc.strerror})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError("spec file", str(path), f"must be valid TOML ({exc})") from None
+    data = read_toml(p, "spec file")
     return tune_spec(data, folder=p.parent)
 
 

@@ -40,11 +40,10 @@ from __future__ import annotations
 
 import itertools
 import re
-import tomllib
 from pathlib import Path
 from typing import Any
 
-from ..config import ConfigError, SimConfig, legacy_gains
+from ..config import ConfigError, SimConfig, legacy_gains, read_toml
 from ..plugins import named_by
 from ..worlds import WORLDS
 from .algorithms import algorithm_overrides, display_name
@@ -67,14 +66,7 @@ def load_user_experiment(path: str | Path, collect: int | None = None, metric: s
     ``collect`` (steps) and ``metric`` override the file's ``collect`` and ``metric``
     (``experiment --collect``, ``table --metric``)."""
     p = Path(path)
-    try:
-        data = tomllib.loads(p.read_text())
-    except UnicodeDecodeError:
-        raise ConfigError("experiment file", str(path), "must be a UTF-8 text TOML file (this is not text)") from None
-    except OSError as exc:
-        raise ConfigError("experiment file", str(path), f"must be a readable TOML file ({exc.strerror})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError("experiment file", str(path), f"must be valid TOML ({exc})") from None
+    data = read_toml(p, "experiment file")
     if isinstance(data.get("experiment"), dict):
         if collect is not None:
             data["experiment"]["collect"] = collect
