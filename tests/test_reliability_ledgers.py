@@ -5,6 +5,7 @@ for reading as for writing, damage is one line naming what is wrong and what sti
 from __future__ import annotations
 
 import os
+import random
 import shutil
 import sqlite3
 from pathlib import Path
@@ -50,14 +51,15 @@ def _copy(intact: Path, folder: Path, name: str = "runs.sqlite") -> Path:
 
 
 def _damage_runs_page(path: Path) -> None:
-    """Overwrite the last 3,000 bytes of the runs table's root page (where SQLite keeps its cells) with noise."""
+    """Overwrite the last 3,000 bytes of the runs table's root page (where SQLite keeps its cells) with noise
+    (fixed: ``random.Random(3)``, so every run of the test damages the same bytes the same way)."""
     con = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
     page_size = con.execute("PRAGMA page_size").fetchone()[0]
     root = con.execute("SELECT rootpage FROM sqlite_master WHERE name = 'runs'").fetchone()[0]
     con.close()
     with path.open("r+b") as fh:
         fh.seek(root * page_size - 3000)
-        fh.write(os.urandom(3000))
+        fh.write(random.Random(3).randbytes(3000))
 
 
 # --------------------------------------------------------------------------- damage is refused in one line
