@@ -121,7 +121,7 @@ class NumbaRun:
 
 
 _HOOK_NAMES = {1: "decide", 2: "broadcast", 3: "picked", 4: "delivered", 5: "bumped",
-               6: "a hook (broadcast, or an array written from Python)"}
+               6: "a hook (broadcast, an earlier hook or another robot's, or an array written from Python)"}
 
 
 def fault_error(name: str, fault, T: int, dt: float) -> PluginError:
@@ -358,6 +358,10 @@ class Simulation:
         # ``controller``: a Controller record run in place of the registered one of
         # ``config.controller.kind`` (it reads the same section; swarmforage.envs wraps one so)
         self.controller = controller or get_controller(config.controller.kind)
+        if check_plugins and not self.controller.checked:  # the kernel's cheap checks compiled back in
+            import dataclasses
+
+            self.controller = dataclasses.replace(self.controller, checked=True)
         self._sensed = False  # the next step's first half is done (sense)
         prepared = None
         if self.controller.prepare is not None:

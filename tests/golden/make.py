@@ -13,9 +13,10 @@ from .cases import CASES
 OUT = Path(__file__).with_name("runs.jsonl")
 
 
-def golden_line(name: str, profile: str, sections: dict, seed: int) -> str:
-    """The case name and the full result JSON, version neutralised."""
-    result = simulate(SimConfig.from_profile(profile, **sections), seed)
+def golden_line(name: str, profile: str, sections: dict, seed: int, *, check_plugins: bool = False) -> str:
+    """The case name and the full result JSON, version neutralised (``check_plugins``: run with
+    the engine's output checks compiled in, see :func:`swarmforage.simulate`)."""
+    result = simulate(SimConfig.from_profile(profile, **sections), seed, check_plugins=check_plugins)
     d = json.loads(result.to_json())
     d["version"] = "golden"
     return json.dumps({"case": name, "result": d}, sort_keys=True, separators=(",", ":"))

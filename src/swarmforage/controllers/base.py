@@ -104,6 +104,15 @@ class Controller(CompiledIdentities):
         ``abandon_prob``); the others keep :class:`~swarmforage.config.CommittedMotionConfig`'s
         defaults for the profile. The built-ins name all five; default: none.
     label : ``label(config) -> str``, a short human label (default: the name).
+    checked : whether the engine checks this controller's output after its hooks (the cheap
+        checks of engine/kernel.py: decision, mode, heading, committed turn, goal point,
+        signal). ``True`` (the default) for every plug-in. The built-ins ``rw``, ``repatt`` and
+        ``alns`` set ``False``: their outputs are valid by construction, and
+        ``tests/test_engine_safety.py`` runs each of them with the checks compiled in and
+        finds the same result bit for bit and no fault, so the study's runs pay nothing for
+        the checks. A plug-in that sets it gives up the one-line error for a bad output (a NaN
+        heading then drives a robot off the arena); ``check_plugins=True`` compiles the checks
+        back in for any controller.
     """
 
     name: str
@@ -122,11 +131,16 @@ class Controller(CompiledIdentities):
     source: str | None = field(default=None, compare=False)  # "path.py:NAME" or "module:NAME" it was loaded from
     delivered: Any = None
     bumped: Any = None
+    checked: bool = True
 
     def __post_init__(self):
         for name, default in _DEFAULT_HOOKS.items():
             if getattr(self, name) is None:
                 object.__setattr__(self, name, default())
+        if not isinstance(self.checked, bool):
+            from ..core.errors import ConfigError
+
+            raise ConfigError(f"controller {self.name!r} checked", self.checked, "must be True or False")
         if not (isinstance(self.uses_sound, bool) or callable(self.uses_sound)):
             from ..core.errors import ConfigError
 
@@ -161,12 +175,14 @@ class Controller(CompiledIdentities):
         """A digest of the compiled functions' identities (by ``of``) and the flags: two equal
         ``identity`` values compile to the same engine (:class:`~swarmforage.core.jit.CompiledIdentities`).
 
-        The event hooks count only when given (the built-ins' identities are what they were)."""
+        The event hooks and ``checked=False`` count only when given."""
         parts = [of(self.decide, self.broadcast, self.picked)]
         parts += [_flag(self.uses_sound), str(self.uses_vision), str(self.may_abandon)]
         for name in ("delivered", "bumped"):
             if not self.default_hook(name):
                 parts.append(f"{name}:{of(getattr(self, name))}")
+        if not self.checked:
+            parts.append("unchecked")
         return digest("|".join(parts))
 
 

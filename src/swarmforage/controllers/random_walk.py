@@ -50,4 +50,4 @@ def decide(i, key, st, pr, cs, cp):
 
 CONTROLLER = Controller(name="rw", config=RandomWalkConfig, params=params, state=state, decide=decide,
                         label=lambda config: "rw",
-                        committed_motion=MOTION_FIELDS)
+                        committed_motion=MOTION_FIELDS, checked=False)

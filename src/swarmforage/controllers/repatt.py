@@ -130,4 +130,4 @@ def label(config) -> str:
 
 CONTROLLER = Controller(name="repatt", config=RepAttConfig, params=params, state=state, decide=decide,
                         broadcast=broadcast, uses_sound=True, label=label,
-                        committed_motion=MOTION_FIELDS)
+                        committed_motion=MOTION_FIELDS, checked=False)

@@ -89,4 +89,4 @@ def picked(i, t, st, pr, cs, cp):
 CONTROLLER = Controller(name="alns", config=RouteConfig, params=params, state=state, decide=decide,
                         picked=picked, prepare=prepare, uses_vision=False, may_abandon=False,
                         label=lambda config: "alns",
-                        committed_motion=MOTION_FIELDS)
+                        committed_motion=MOTION_FIELDS, checked=False)

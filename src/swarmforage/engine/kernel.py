@@ -19,15 +19,22 @@ Per step (SPEC §3–5), in this order — the phases are the engine's:
    d. **drive and collide**: one step ahead unless the move would overlap; a bump on the
       front half begins an avoidance (turn, then an escape run), then the ``bumped`` event.
 
-Plug-in output is checked where it is cheap (a few comparisons per hook call): after each
-controller hook, the decision (a target index below ``T`` or a named decision), the robot's
-mode code, its heading and committed turn (finite) and, for ``GOAL_POINT``, the point
-(finite); each broadcast signal (0..2) before it is tallied; each robot's mode before its
-time is booked, and its heading (finite). The first failure is written to ``st.fault``
-(code, robot, step, hook, value), the robot loop returns at once and the run loop stops after that step; the Python
-caller turns it into a one-line :class:`~swarmforage.core.errors.PluginError`
+Plug-in output is checked where it is cheap — integer compares after ``decide``, and each
+float where it is used, inside branches the step takes anyway: the decision (a target index
+below ``T`` or a named decision) and the robot's mode right after ``decide``; after a ``HOLD``,
+the heading and committed turn (finite); a committed turn before it is turned (finite, else it
+would never end); a heading before the robot drives on it (finite; a changed heading is
+where the drive recomputes its cos/sin, and NaN always compares changed); for ``GOAL_POINT``
+the point (finite); after the rare events ``picked``, ``delivered`` and ``bumped`` all of it;
+each broadcast signal (0..2) before it is tallied; each robot's mode before its time is
+booked (which also catches a mode written by ``broadcast`` or another robot's hook). The
+first failure is written to ``st.fault`` (code, robot, step, hook, value), the robot loop
+returns at once and the run loop stops after that step; the Python caller turns it into a
+one-line :class:`~swarmforage.core.errors.PluginError`
 (:meth:`swarmforage.simulation.NumbaRun.check`). Nothing of another robot is written with a
-bad value: no index out of bounds, no NaN position.
+bad value: no index out of bounds, no NaN position. A controller record with
+``checked=False`` (the built-ins, whose outputs are valid by construction) compiles without
+these checks (``checked`` is a compile-time constant of the closure).
 
 The engine names no controller: :func:`compile_engine` builds ``step`` and ``run_until``
 as closures over a controller's compiled functions and flags
@@ -245,6 +252,7 @@ def _build(controller, noise, detector, label: str) -> Engine:
     uses_sound = bool(controller.uses_sound)
     uses_vision = bool(controller.uses_vision)
     may_abandon = bool(controller.may_abandon)
+    checked = bool(controller.checked)  # the output checks compiled in (plug-ins) or out (the built-ins)
     noise_variance = noise.variance
     noise_reading = noise.reading
     gaussian = bool(noise.gaussian)
@@ -290,8 +298,8 @@ def _build(controller, noise, detector, label: str) -> Engine:
         refresh_neighbours(xy, nbr, nbr_cnt, wk.nbr_at, pw.nbr_reach2, pw.nbr_move2)
         for i in range(n):
             m = mode[i]
-            # a mode or heading a hook wrote after this robot's last check (broadcast): refused before use
-            if m < 0 or m > PARKED or not heading[i] - heading[i] == 0.0:
+            # a mode a hook wrote after this robot's last check (broadcast, another robot's hook): refused before use
+            if checked and (m < 0 or m > PARKED):
                 report_fault(i, k, HOOK_ANY, HOLD, T, mode, heading, turn_left, goal_xy, fault_info, fault_value)
                 return
             tis[i, m] += 1
@@ -307,6 +315,9 @@ def _build(controller, noise, detector, label: str) -> Engine:
                 pause_left[i] -= 1
                 continue
             if turn_left[i] != 0.0:  # committed in-place turn (tumble, avoidance, after delivery)
+                if checked and not turn_left[i] - turn_left[i] == 0.0:  # NaN or ±inf: the turn would never end
+                    report_fault(i, k, HOOK_ANY, HOLD, T, mode, heading, turn_left, goal_xy, fault_info, fault_value)
+                    return
                 r = clamp_turn(turn_left[i], pw.turn_step)
                 heading[i] = wrap(heading[i] + r)
                 turn_left[i] -= r
@@ -326,14 +337,18 @@ def _build(controller, noise, detector, label: str) -> Engine:
                     if has_delivered:
                         d0 = counters[DELIVERED]
                     goal = decide(i, k_step, st, pr, cs, cp)
-                    if not robot_output_ok(i, goal, T, mode, heading, turn_left, goal_xy):
+                    # the decision and mode here (integer compares); a heading and turn are checked
+                    # where they are used (HOLD below, the committed turn, the drive)
+                    m = mode[i]
+                    if checked and (goal >= T or m < 0 or m > PARKED or (goal < GOAL_POINT and goal != DRIVE and (
+                            goal != HOLD or not robot_output_ok(i, goal, T, mode, heading, turn_left, goal_xy)))):
                         report_fault(i, k, HOOK_DECIDE, goal, T, mode, heading, turn_left, goal_xy, fault_info,
                                      fault_value)
                         return
                     if has_delivered:
                         if counters[DELIVERED] != d0:
                             delivered_hook(i, counters[DELIVERED] - d0, st, pr, cs, cp)
-                            if not robot_output_ok(i, goal, T, mode, heading, turn_left, goal_xy):
+                            if checked and not robot_output_ok(i, goal, T, mode, heading, turn_left, goal_xy):
                                 report_fault(i, k, HOOK_DELIVERED, goal, T, mode, heading, turn_left, goal_xy,
                                              fault_info, fault_value)
                                 return
@@ -349,6 +364,10 @@ def _build(controller, noise, detector, label: str) -> Engine:
                 elif goal == GOAL_POINT:
                     gx = goal_xy[0, i]
                     gy = goal_xy[1, i]
+                    if checked and not (gx - gx == 0.0 and gy - gy == 0.0):
+                        report_fault(i, k, HOOK_DECIDE, goal, T, mode, heading, turn_left, goal_xy, fault_info,
+                                     fault_value)
+                        return
                 dx = gx - xy[0, i]
                 dy = gy - xy[1, i]
                 err = wrap(math.atan2(dy, dx) - heading[i])
@@ -358,7 +377,7 @@ def _build(controller, noise, detector, label: str) -> Engine:
                              st.tallies.picks, st.senses.seen, seen_list, seen_cnt, mode, pick_left, aiming, pw.dt,
                              pw.pick_steps)
                         picked_hook(i, goal, st, pr, cs, cp)
-                        if not robot_output_ok(i, HOLD, T, mode, heading, turn_left, goal_xy):
+                        if checked and not robot_output_ok(i, HOLD, T, mode, heading, turn_left, goal_xy):
                             report_fault(i, k, HOOK_PICKED, HOLD, T, mode, heading, turn_left, goal_xy, fault_info,
                                          fault_value)
                             return
@@ -377,6 +396,11 @@ def _build(controller, noise, detector, label: str) -> Engine:
             # d. drive one step straight ahead; a move that would overlap is not made
             h = heading[i]
             if h != trig_h[i]:  # most robots drive straight for many steps: reuse cos/sin of an unchanged heading
+                if checked and not h - h == 0.0:  # NaN or ±inf (NaN != anything, so a NaN heading always lands here)
+                    # the robot decided this step unless it is on an escape run: then decide wrote it
+                    report_fault(i, k, HOOK_ANY if goal == ESCAPE else HOOK_DECIDE, HOLD, T, mode, heading, turn_left,
+                                 goal_xy, fault_info, fault_value)
+                    return
                 cos_h[i] = math.cos(h)
                 sin_h[i] = math.sin(h)
                 trig_h[i] = h
@@ -399,7 +423,7 @@ def _build(controller, noise, detector, label: str) -> Engine:
                                     pw.pause_steps, pw.escape_min, pw.escape_max)
                     if has_bumped:
                         bumped_hook(i, rel, st, pr, cs, cp)
-                        if not robot_output_ok(i, HOLD, T, mode, heading, turn_left, goal_xy):
+                        if checked and not robot_output_ok(i, HOLD, T, mode, heading, turn_left, goal_xy):
                             report_fault(i, k, HOOK_BUMPED, HOLD, T, mode, heading, turn_left, goal_xy, fault_info,
                                          fault_value)
                             return
@@ -443,7 +467,7 @@ def _build(controller, noise, detector, label: str) -> Engine:
         for i in range(n):
             b = broadcast(i, st, pr, cs, cp)
             if b != 0:
-                if b < 0 or b > ATTRACTION:  # would be booked into another robot's tallies
+                if checked and (b < 0 or b > ATTRACTION):  # would be booked into another robot's tallies
                     report_signal_fault(i, st.tallies.counters[STEP], b, st.fault.fault_info, st.fault.fault_value)
                     b = 0
                 else:
@@ -456,10 +480,8 @@ def _build(controller, noise, detector, label: str) -> Engine:
                    wk.pair_d, wk.pair_e, wk.pair_at, se.S, se.V, se.cnt)
         hear(k_step, xy, bcast, se, wk, pc)
 
-    def sense(st, pr, cs, cp):
-        """The first half of the next step: phases 0 and 1 (what the robots will decide on)."""
-        k = st.tallies.counters[STEP]
-        ks = rng.step_key(pr.world.seed, k)
+    def sense_at(k, ks, st, pr, cs, cp):
+        """Phases 0 and 1 of step ``k`` (random key ``ks``): what the robots will decide on."""
         pv = pr.vision
         if uses_vision and k % pv.vis_every == 0:
             sw = st.swarm
@@ -472,22 +494,32 @@ def _build(controller, noise, detector, label: str) -> Engine:
         if uses_sound:
             communicate(ks, st, pr, cs, cp)
 
+    def act_at(k, ks, st, pr, cs, cp):
+        """Phase 2 of step ``k`` (random key ``ks``), then the step count."""
+        act_all(k, ks, st, pr, cs, cp)
+        st.tallies.counters[STEP] = k + 1
+
+    def sense(st, pr, cs, cp):
+        """The first half of the next step: phases 0 and 1 (what the robots will decide on)."""
+        k = st.tallies.counters[STEP]
+        sense_at(k, rng.step_key(pr.world.seed, k), st, pr, cs, cp)
+
     def act(st, pr, cs, cp):
         """The second half of a step begun by :func:`sense`: phase 2, then the step count."""
-        counters = st.tallies.counters
-        k = counters[STEP]
-        act_all(k, rng.step_key(pr.world.seed, k), st, pr, cs, cp)
-        counters[STEP] = k + 1
+        k = st.tallies.counters[STEP]
+        act_at(k, rng.step_key(pr.world.seed, k), st, pr, cs, cp)
 
     def step(st, pr, cs, cp):
-        """Advance the whole swarm by one time step ``dt``: :func:`sense`, then :func:`act`.
+        """Advance the whole swarm by one time step ``dt``: the two halves :func:`sense` and :func:`act` run.
 
-        Built from the two halves (not a copy of their code), so that ``step`` and the step
-        API's ``sense`` + ``act`` are the same computation by construction; the halves are
-        inlined, and recomputing the step's random key in each (two integer mixes) is all it costs.
+        Built from the same two functions (not a copy of their code), so that ``step`` and the
+        step API's ``sense`` + ``act`` are the same computation by construction; here the
+        step's number and random key are computed once for both.
         """
-        sense(st, pr, cs, cp)
-        act(st, pr, cs, cp)
+        k = st.tallies.counters[STEP]
+        ks = rng.step_key(pr.world.seed, k)
+        sense_at(k, ks, st, pr, cs, cp)
+        act_at(k, ks, st, pr, cs, cp)
 
     def act_sense(st, pr, cs, cp):
         """:func:`act`, then :func:`sense` of the next step unless the run stops; returns whether it sensed."""
@@ -504,17 +536,21 @@ def _build(controller, noise, detector, label: str) -> Engine:
 
         A plug-in fault (``st.fault``) ends the loop after its step; it then returns
         ``step_limit``, so that a loop around this one ends too (the caller reads the fault).
+        Only a checked controller can fault (the checks write it), so only its loop reads it.
         """
         counters = st.tallies.counters
+        limit = min(step_limit, pr.world.max_steps)  # the rule's time limit, or the caller's if sooner
         stop_count = pr.world.stop_count
-        max_steps = pr.world.max_steps
         fault_info = st.fault.fault_info
-        while counters[STEP] < step_limit and not stopped(counters[STEP], counters[PICKED], max_steps, stop_count) \
-                and fault_info[0] == 0:
-            step(st, pr, cs, cp)
-        if fault_info[0] != 0:
+        if checked and fault_info[0] != 0:  # a faulted run is not stepped again
             return step_limit
-        return counters[STEP]
+        k = counters[STEP]
+        while not stopped(k, counters[PICKED], limit, stop_count):
+            step(st, pr, cs, cp)
+            k = counters[STEP]
+            if checked and fault_info[0] != 0:
+                return step_limit
+        return k
 
     # One cache index file per (controller, noise form, detector), each with the identity of its
     # code: numba names it after the qualified name, and an index that mentions a controller's
@@ -528,6 +564,8 @@ def _build(controller, noise, detector, label: str) -> Engine:
     communicate = kernel_jit(communicate, inline="always", label=f"communicate[{label}]")
     # the step's two halves, for a caller that acts between sensing and acting (swarmforage.envs,
     # the step API); ``step`` is built from them
+    sense_at = kernel_jit(sense_at, inline="always", label=f"sense_at[{label}]")
+    act_at = kernel_jit(act_at, inline="always", label=f"act_at[{label}]")
     sense = kernel_jit(sense, inline="always", label=f"sense[{label}]")
     act = kernel_jit(act, inline="always", label=f"act[{label}]")
     step = kernel_jit(step, inline="always", label=f"step[{label}]")

@@ -30,6 +30,8 @@ def wrap(a):
     clamped into range — one operation, so a huge heading written by a plug-in cannot hang a
     run. ±inf and NaN give NaN (the engine's plug-in checks report it, engine.kernel).
     """
+    if -PI <= a < PI:  # most calls: already in range (the old loop's two compares, nothing more)
+        return a
     if -WRAP_EXACT < a < WRAP_EXACT:
         while a >= PI:
             a -= TWO_PI
