@@ -1,11 +1,12 @@
 """Old vs new in the same minutes: complete standard simulations, alternating, in pairs.
 
-    .venv/bin/python benchmarks/bench_pairs.py [--base 342f55a] [--pairs 6] [--seconds 8] [--slice 0.5] [--config rw]
+    .venv/bin/python benchmarks/bench_pairs.py [--base 342f55a] [--pairs 6] [--seconds 8] [--slice 0.5] [--cpu 0] [--config rw]
 
 Exports the base commit (default: 342f55a, the pre-redesign main) into a temporary folder
 (``git archive``: a checkout that registers nothing in the repository) and starts two warm
-processes, one on the base's ``src`` (``PYTHONPATH``) and one on this checkout's: each warms up
-first (compiles or loads the numba cache, not timed). A pair is ``--seconds`` of complete
+processes, one on the base's ``src`` (``PYTHONPATH``) and one on this checkout's, both pinned
+to one core (``--cpu``; the host's two vCPUs need not be equally fast); each warms up first
+(compiles or loads the numba cache, not timed). A pair is ``--seconds`` of complete
 simulations of the scenario (default: the standard one, ``swarmforage bench``'s) on each
 side, run alternately in slices of ``--slice`` seconds (old, new, new, old, ...), so that both
 sides see the same minutes of this shared host, whose speed moves by a third from one stretch
@@ -55,10 +56,12 @@ CONFIGS = {"standard": {}, "rw": {"controller": {"kind": "rw"}, "comm": {"noise"
 class Worker:
     """A warm process of one checkout's ``src`` that runs timed slices of complete simulations on request."""
 
-    def __init__(self, src: Path, overrides: dict):
+    def __init__(self, src: Path, overrides: dict, cpu: int | None):
         env = {**os.environ, "PYTHONPATH": str(src), "NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
         self.proc = subprocess.Popen([sys.executable, "-c", WORKER, json.dumps(overrides)], env=env, text=True,
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, cwd=str(src.parent))
+        if cpu is not None:  # both sides on the same core: the host's vCPUs need not be equally fast
+            os.sched_setaffinity(self.proc.pid, {cpu})
         got = json.loads(self.proc.stdout.readline())  # warmed up: compiled or loaded from the cache
         assert Path(got["file"]).resolve().is_relative_to(src), (got["file"], src)
 
@@ -78,6 +81,7 @@ def main() -> None:
     ap.add_argument("--pairs", type=int, default=6)
     ap.add_argument("--seconds", type=float, default=8.0)
     ap.add_argument("--config", choices=sorted(CONFIGS), default="standard")
+    ap.add_argument("--cpu", type=int, default=0, help="the core both sides run on (-1: let the OS choose)")
     ap.add_argument("--slice", type=float, default=0.5, help="seconds of one side before the other runs")
     args = ap.parse_args()
     overrides = CONFIGS[args.config]
@@ -88,7 +92,8 @@ def main() -> None:
                                  capture_output=True).stdout
         subprocess.run(["tar", "-x", "-C", str(base)], input=archive, check=True)
         old_src, new_src = base / "src", ROOT / "src"
-        workers = {src: Worker(src, overrides) for src in (old_src, new_src)}  # compile both first (not timed)
+        cpu = None if args.cpu < 0 else args.cpu
+        workers = {src: Worker(src, overrides, cpu) for src in (old_src, new_src)}  # compile both first (not timed)
         slices = max(1, round(args.seconds / args.slice))
         print(f"scenario {args.config}: {args.pairs} pairs of {args.seconds:g} s, base {args.base}, "
               f"alternating in slices of {args.seconds / slices:.2g} s")
