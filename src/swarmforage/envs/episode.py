@@ -60,7 +60,7 @@ from .kernels import OBS_SIZE, make_stepper
 
 __all__ = ["OBS_FIELDS", "BROADCAST_MODES", "RENDER_MODES", "SIGNALS", "REWARD_TERMS", "SIGMA_R", "SIGMA_A",
            "FOUND_SCALE", "Worlds", "next_seed", "action_count", "decode_actions", "observation_bounds",
-           "check_action", "check_actions"]
+           "check_action", "check_actions", "OneWorldEpisode"]
 
 OBS_FIELDS = ("d_repulsion", "d_attraction", "hears_repulsion", "hears_attraction", "found", "target_distance",
               "target_bearing", "carried", "bumped", "nest_distance", "nest_bearing", "deciding")
@@ -318,3 +318,23 @@ def global_state(sim: Simulation) -> np.ndarray:
                               b == 1, b == 2])
     t = min(sim.step_count / max(sim.max_steps, 1), 1.0)
     return np.concatenate([robots.ravel(), np.asarray(sim.picked, dtype=np.float64), [t]]).astype(np.float32)
+
+
+class OneWorldEpisode:
+    """The running episode of an environment over one world (the single-learner and the
+    PettingZoo env): ``self._worlds`` is its :class:`Worlds` of one, ``None`` before ``reset``."""
+
+    _worlds: "Worlds | None"
+
+    @property
+    def episode(self) -> Worlds:
+        """The running episode (its ``sims[0]`` is the :class:`~swarmforage.simulation.Simulation`)."""
+        if self._worlds is None or not self._worlds.ready:
+            raise ConfigError("episode", "before reset", "call reset() first")
+        return self._worlds
+
+    @property
+    def sim(self):
+        """The :class:`~swarmforage.simulation.Simulation` of the running episode."""
+        return self.episode.sims[0]
+

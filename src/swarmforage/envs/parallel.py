@@ -7,15 +7,15 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from ..config import ConfigError, SimConfig
-from .episode import (RENDER_MODES, Worlds, action_count, check_action, global_state, next_seed, observation_bounds,
-                      state_bounds)
+from .episode import (RENDER_MODES, OneWorldEpisode, Worlds, action_count, check_action, global_state, next_seed,
+                      observation_bounds, state_bounds)
 from .render import FrameRenderer
 from .tasks import env_options
 
 __all__ = ["SwarmForagingParallelEnv"]
 
 
-class SwarmForagingParallelEnv(ParallelEnv):
+class SwarmForagingParallelEnv(OneWorldEpisode, ParallelEnv):
     """Every robot of a swarm foraging run is an agent (``"robot_0"`` … ``"robot_{n-1}"``).
 
     One step is one simulation step (25 ms), or with ``stepping="decision"`` the steps until
@@ -72,17 +72,6 @@ class SwarmForagingParallelEnv(ParallelEnv):
 
     def action_space(self, agent):
         return self._act_space
-
-    @property
-    def episode(self) -> Worlds:
-        """The running episode (its ``sims[0]`` is the :class:`~swarmforage.simulation.Simulation`)."""
-        if self._worlds is None or not self._worlds.ready:
-            raise ConfigError("episode", "before reset", "call reset() first")
-        return self._worlds
-
-    @property
-    def sim(self):
-        return self.episode.sims[0]
 
     @property
     def step_count(self) -> int:

@@ -17,14 +17,14 @@ import numpy as np
 from gymnasium import spaces
 
 from ..config import ConfigError, SimConfig
-from .episode import RENDER_MODES, Worlds, action_count, check_action, next_seed, observation_bounds
+from .episode import RENDER_MODES, OneWorldEpisode, Worlds, action_count, check_action, next_seed, observation_bounds
 from .render import FrameRenderer
 from .tasks import env_options
 
 __all__ = ["SwarmForagingEnv"]
 
 
-class SwarmForagingEnv(gym.Env):
+class SwarmForagingEnv(OneWorldEpisode, gym.Env):
     """Robot ``learner`` acts by its actions; every other robot runs ``config.controller`` (RepAtt / RW).
 
     Observation, action and reward are those of one agent of
@@ -82,18 +82,6 @@ class SwarmForagingEnv(gym.Env):
     def __setstate__(self, state):
         self.__dict__.update(state)
         self._renderer = FrameRenderer(self.render_size)
-
-    @property
-    def episode(self) -> Worlds:
-        """The running episode (its ``sims[0]`` is the :class:`~swarmforage.simulation.Simulation`)."""
-        if self._worlds is None or not self._worlds.ready:
-            raise ConfigError("episode", "before reset", "call reset() first")
-        return self._worlds
-
-    @property
-    def sim(self):
-        """The :class:`~swarmforage.simulation.Simulation` of the running episode."""
-        return self.episode.sims[0]
 
     def _info(self) -> dict:
         w = self.episode
