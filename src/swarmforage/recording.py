@@ -28,7 +28,18 @@ array              shape        meaning
 ``broadcast``      (F, n)       int8: 0 silent, 1 repulsion, 2 attraction
 ``picked``         (F, T)       bool, target already picked
 ``targets``        (T, 2)       m
+``controller/X``   (F, ...)     field ``X`` of the controller's own state (below)
 =================  ===========  ==============================================
+
+The controller's own state (:attr:`Recording.controller`): for each numeric field ``X`` of
+``Simulation.controller_views`` (bool, integer or float; nested records dotted, ``base.p_t``),
+an array ``controller/X`` of its value at each frame, shape ``(F, *field_shape)`` — RepAtt's
+``controller/p_t`` is ``(F, n)``, a number field ``(F,)``. Fields of other dtypes (complex,
+text, records) are not recorded. Float values are kept as they are, NaN and ±inf included
+(controllers use them as markers, e.g. the site-fidelity example's NaN for "no site"). A
+file without ``controller/`` arrays (written before they were added) loads with an empty
+:attr:`Recording.controller`; a reader that predates them ignores them, so the format version
+stays 1.
 """
 
 from __future__ import annotations
@@ -36,9 +47,10 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import zipfile
 import zlib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -51,8 +63,8 @@ from .modes import SIGNAL_NAMES, STATE_NAMES
 if TYPE_CHECKING:  # pragma: no cover
     from .result import RunResult
 
-__all__ = ["Recording", "save", "load", "check_arrays", "check_scalars", "check_writable", "FORMAT_NAME", "FORMAT_VERSION",
-           "MAX_RECORDING_BYTES"]
+__all__ = ["Recording", "save", "load", "check_arrays", "check_scalars", "check_controller", "check_writable",
+           "controller_frame", "FORMAT_NAME", "FORMAT_VERSION", "MAX_RECORDING_BYTES", "CONTROLLER_PREFIX"]
 
 #: Value of the ``format`` entry of a recording file.
 FORMAT_NAME = "swarmforage-recording"
@@ -73,6 +85,10 @@ _FRAME_DTYPES = {
     "picked": np.bool_,
 }
 _SCALARS = ("arena_side", "nest_radius", "robot_radius")
+#: Prefix of the file's arrays that hold the controller's own state (``controller/p_t``); no other array name has a ``/``.
+CONTROLLER_PREFIX = "controller/"
+#: A controller field's name: Python identifiers joined by dots (a nested record's fields, ``base.p_t``).
+_FIELD_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*")
 _META = ("format", "format_version", "config_json", "seed")
 
 
@@ -95,6 +111,10 @@ class Recording:
     robot_radius : m.
     config : the run's configuration.
     seed : the run's seed.
+    controller : ``{field: (F, *field_shape) array}``, the controller's own state at each frame
+        (the numeric fields of ``Simulation.controller_views``; module docstring), read-only:
+        ``rec.controller["p_t"][f]`` is RepAtt's (n,) tumble probabilities at frame ``f``. Empty
+        for a recording made without it (an older file, or a hand-built recording).
     """
 
     times: np.ndarray  # (F,) s
@@ -110,10 +130,13 @@ class Recording:
     robot_radius: float  # m
     config: SimConfig
     seed: int
+    controller: dict[str, np.ndarray] = field(default_factory=dict)  # field -> (F, *field_shape)
 
     def __post_init__(self):
         check_arrays({name: getattr(self, name) for name in (*_FRAME_DTYPES, "targets")}, "recording")
         check_scalars({name: getattr(self, name) for name in _SCALARS}, "recording")
+        check_controller(self.controller, int(np.shape(self.times)[0]), "recording")
+        object.__setattr__(self, "controller", {k: _readonly(np.asarray(v)) for k, v in self.controller.items()})
 
     @property
     def n_frames(self) -> int:
@@ -234,6 +257,46 @@ def check_scalars(values: dict[str, Any], source: str) -> None:
         raise ConfigError(f"{source}: robot_radius", got["robot_radius"], f"must be in (0, {L / 2:g}) m")
 
 
+def check_controller(arrays: Any, frames: int, source: str, prefix: str = "controller ") -> None:
+    """Check a recording's controller arrays: ``{field: array}``, each of bool, integer or float dtype
+    with first dimension ``frames`` (F), under a dotted identifier name (``p_t``, ``base.p_t``).
+
+    Float values are not range-checked (NaN and ±inf are a controller's own markers).
+
+    Raises
+    ------
+    ConfigError
+        Naming ``source: <prefix><field>``, the value and what is allowed.
+    """
+    if not isinstance(arrays, dict):
+        raise ConfigError(f"{source}: controller", type(arrays).__name__,
+                          "must be a dict {field: (frames, ...) array} of the controller's own state")
+    for name, a in arrays.items():
+        where = f"{source}: {prefix}{name}"
+        if not isinstance(name, str) or not _FIELD_NAME.fullmatch(name):
+            raise ConfigError(f"{source}: {prefix}field name", repr(name)[:60],
+                              "must be a field name: identifiers joined by dots (p_t, base.p_t)")
+        arr = np.asarray(a)
+        if arr.dtype.kind not in "biuf":
+            raise ConfigError(where, f"dtype {arr.dtype}", "must hold numbers (bool, integer or float)")
+        if arr.ndim < 1 or arr.shape[0] != frames:
+            raise ConfigError(where, f"shape {arr.shape}",
+                              f"must have shape ({frames}, ...) to match {frames} frames in times "
+                              "(a truncated or inconsistent recording)")
+
+
+def controller_frame(views: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Copies of the numeric fields (bool, integer, float) of ``Simulation.controller_views``: one frame
+    of :attr:`Recording.controller` (the views are live arrays; other dtypes are left out)."""
+    return {name: np.array(v) for name, v in views.items() if np.asarray(v).dtype.kind in "biuf"}
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    v = a.view()
+    v.flags.writeable = False
+    return v
+
+
 def _whole_number(data: Any, src: str, name: str, lo: int, hi: int) -> int:
     """A stored scalar that must be a whole number in ``[lo, hi)`` (``seed``, ``format_version``)."""
     a = np.asarray(data)
@@ -278,6 +341,7 @@ def save(recording: Recording, path: str | os.PathLike) -> Path:
         **{name: np.array(float(getattr(recording, name))) for name in _SCALARS},
         **{name: np.asarray(getattr(recording, name)) for name in _FRAME_DTYPES},
         "targets": np.asarray(recording.targets, dtype=np.float64),
+        **{CONTROLLER_PREFIX + name: np.asarray(a) for name, a in recording.controller.items()},
     }
     try:
         atomic_write(out, lambda fh: np.savez_compressed(fh, **payload))
@@ -289,13 +353,16 @@ def save(recording: Recording, path: str | os.PathLike) -> Path:
 def load(path: str | os.PathLike) -> Recording:
     """Read a recording written by :func:`save`, checking every array.
 
+    The ``controller/<field>`` arrays become :attr:`Recording.controller` (read-only arrays;
+    an empty dict for a file without them).
+
     Raises
     ------
     ConfigError
         If the file is missing or unreadable, is not an ``.npz`` archive (or is cut short),
         lacks an array, has another format version, holds an invalid configuration, or its
-        arrays disagree in shape (see :func:`check_arrays`). The message names the file and
-        the array.
+        arrays disagree in shape (see :func:`check_arrays`, :func:`check_controller`). The
+        message names the file and the array.
     """
     p = Path(path)
     src = str(path)
@@ -318,6 +385,14 @@ def load(path: str | os.PathLike) -> Recording:
                                   "a recording needs the arrays " + ", ".join((*_META, *_SCALARS, *_FRAME_DTYPES, "targets"))
                                   + f" (missing: {', '.join(missing)})")
             data = {k: npz[k] for k in (*_META, *_SCALARS, *_FRAME_DTYPES, "targets")}
+            controller = {}
+            for key in npz.files:
+                if key.startswith(CONTROLLER_PREFIX):
+                    try:
+                        controller[key[len(CONTROLLER_PREFIX):]] = npz[key]
+                    except ValueError as exc:  # an object array (pickles are refused) or a damaged header
+                        raise ConfigError(f"{src}: {key}", "unreadable",
+                                          f"must be a plain numeric .npy array ({' '.join(str(exc).split())})") from None
     except ConfigError:
         raise
     except (ValueError, OSError, EOFError, zipfile.BadZipFile, zlib.error, KeyError) as exc:
@@ -340,6 +415,7 @@ def load(path: str | os.PathLike) -> Recording:
     seed = _whole_number(data["seed"], src, "seed", 0, 2**64)
     check_scalars({k: data[k].item() for k in _SCALARS}, src)
     check_arrays({k: data[k] for k in (*_FRAME_DTYPES, "targets")}, src)
+    check_controller(controller, int(np.shape(data["times"])[0]), src, prefix=CONTROLLER_PREFIX)
     arrays: dict[str, np.ndarray] = {k: np.asarray(data[k], dtype=dt) for k, dt in _FRAME_DTYPES.items()}
     return Recording(
         **arrays,
@@ -349,6 +425,7 @@ def load(path: str | os.PathLike) -> Recording:
         robot_radius=float(data["robot_radius"]),
         config=config,
         seed=seed,
+        controller=controller,
     )
 
 

@@ -712,16 +712,16 @@ def simulate(config: SimConfig, seed: int, *, record_every: float | None = None,
         chunk = max(1, int(round(record_every / dt)))
     if progress is not None:
         chunk = min(chunk, max(1, int(round(progress_every / dt))))
-    frames: list[tuple] = []
+    frames: list[tuple] = []  # (*snapshot, controller state) per recorded frame
     t0 = time.perf_counter()
     if record_every is not None:
-        frames.append(sim.snapshot())
+        frames.append(_frame(sim))
     n = config.swarm.n_robots
     while True:
         sim.advance(chunk)
         done = sim.done
         if record_every is not None:
-            frames.append(sim.snapshot())
+            frames.append(_frame(sim))
         if progress is not None:
             k = sim.step_count
             progress(Progress(sim.picked_count, sim.stop_count, k * dt, sim.max_steps * dt,
@@ -737,6 +737,13 @@ def simulate(config: SimConfig, seed: int, *, record_every: float | None = None,
     return result
 
 
+def _frame(sim: Simulation) -> tuple:
+    """One recording frame: :meth:`Simulation.snapshot` and a copy of the controller's numeric state fields."""
+    from .recording import controller_frame
+
+    return (*sim.snapshot(), controller_frame(sim.controller_views))
+
+
 def _recording(sim: Simulation, frames: list[tuple]):
     from .recording import Recording
 
@@ -749,4 +756,5 @@ def _recording(sim: Simulation, frames: list[tuple]):
         broadcast=np.stack([f[5] for f in frames]), picked=np.stack([f[6] for f in frames]),
         targets=np.array(sim.targets), arena_side=w.arena_side, nest_radius=w.nest_radius,
         robot_radius=sim.config.swarm.radius, config=sim.config, seed=sim.seed,
+        controller={name: np.stack([f[7][name] for f in frames]) for name in frames[0][7]},
     )
