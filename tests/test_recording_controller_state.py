@@ -4,6 +4,7 @@ arrays, checked on load, read-only; old files without it still load."""
 
 from __future__ import annotations
 
+import dataclasses
 import zipfile
 from pathlib import Path
 
@@ -14,6 +15,8 @@ from swarmforage import SimConfig, Simulation, simulate
 from swarmforage.config import ConfigError
 from swarmforage.controllers import load_controller
 from swarmforage.recording import CONTROLLER_PREFIX, Recording, controller_frame, load, save
+
+from .browser import browser, console_errors  # noqa: F401  (fixture)
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "controllers"
 EVERY = 0.5  # s between frames: 20 steps of 25 ms
@@ -197,3 +200,54 @@ def test_the_site_fidelity_example_records_its_own_fields(tmp_path):
     back = load(save(rec, tmp_path / "sitefid.npz"))  # NaN (no site) is a value the file keeps
     for name in c:
         np.testing.assert_array_equal(back.controller[name], c[name])
+
+
+# --------------------------------------------------------------------------- the player
+def test_the_player_page_holds_the_per_robot_fields(repatt):
+    import base64
+
+    from swarmforage.viz.player import MAX_PLAYER_FIELDS, player_data
+
+    rec = repatt[1].recording
+    fields = player_data(rec)["controller"]
+    assert [c["name"] for c in fields] == ["p_t"] and fields[0]["whole"] is False
+    values = np.frombuffer(base64.b64decode(fields[0]["values"]), "<f4").reshape(rec.n_frames, rec.n_robots)
+    np.testing.assert_array_equal(values, rec.controller["p_t"].astype(np.float32))
+    # only (F, n) fields, at most MAX_PLAYER_FIELDS of them; integers flagged whole
+    F, n = rec.n_frames, rec.n_robots
+    extra = {"count": np.zeros(F, np.int64), "pair": np.zeros((F, n, 2)),
+             **{f"f{k}": np.full((F, n), k, np.int64) for k in range(MAX_PLAYER_FIELDS)}}
+    many = dataclasses.replace(rec, controller={**rec.controller, **extra})
+    names = [c["name"] for c in player_data(many)["controller"]]
+    assert names == ["p_t", *(f"f{k}" for k in range(MAX_PLAYER_FIELDS - 1))]
+    assert all(c["whole"] for c in player_data(many)["controller"][1:])
+
+
+def test_hovering_a_robot_in_the_player_shows_its_controller_fields(browser, repatt, tmp_path):
+    import re
+
+    from selenium.webdriver.common.action_chains import ActionChains
+
+    from swarmforage.viz.player import write_player
+
+    rec = repatt[1].recording
+    path = tmp_path / "run.html"
+    write_player(rec, path)
+    browser.get(path.as_uri())
+    player = "document.querySelector('.sfp').sfpPlayer"
+    f = 60
+    browser.execute_script(f"{player}.seek(arguments[0]);", f)
+    pos = rec.pos[f]
+    gaps = np.hypot(*(pos[:, None] - pos[None]).transpose(2, 0, 1)) + np.eye(len(pos)) * 1e9
+    i = int(np.argmax(gaps.min(axis=1)))  # the robot farthest from the others: nobody else under the pointer
+    x, y = browser.execute_script(f"return {player}.robotClient(arguments[0]);", i)
+    canvas = browser.find_element("css selector", "[data-role=arena]")
+    w, h = canvas.size["width"], canvas.size["height"]
+    ActionChains(browser).move_to_element_with_offset(canvas, int(round(x - w / 2)), int(round(y - h / 2))).perform()
+    info = browser.find_element("css selector", "[data-role=info]")
+    assert info.get_attribute("data-robot") == str(i)
+    shown = re.search(r"p_t (\S+)", info.text)
+    assert shown is not None, info.text
+    # 4 significant digits of the float32 value: within 5e-4 relative of the recorded one
+    assert float(shown.group(1)) == pytest.approx(rec.controller["p_t"][f, i], rel=5e-4)
+    assert console_errors(browser) == []

@@ -60,6 +60,9 @@
     for (var k = 0; k < T; k++) if (pickFrame[k] < F) picked[pickFrame[k]]++;
     for (var f0 = 1; f0 < F; f0++) picked[f0] += picked[f0 - 1];
     var trailFrames = Math.max(1, Math.round(TRAIL_S / Math.max(1e-9, data.every)));
+    var ctrl = (data.controller || []).map(function (c) { // per-robot controller fields, (F, n) float32
+      return {name: c.name, whole: c.whole, v: new Float32Array(decode(c.values))};
+    });
 
     function px(f, i) { return posq[2 * (f * n + i)] * L / 65535 - L / 2; }
     function py(f, i) { return posq[2 * (f * n + i) + 1] * L / 65535 - L / 2; }
@@ -255,7 +258,11 @@
       return "robot " + i + ": state " + data.states[state[f * n + i]] + " \u00B7 signal mode " + data.signals[s] +
         (s ? " (broadcasting)" : "") + " \u00B7 carried " + carried[f * n + i] + " \u00B7 at (" +
         px(f, i).toFixed(2) + ", " + py(f, i).toFixed(2) + ") m \u00B7 heading " +
-        Math.round(heading(f, i) * 180 / Math.PI) + "\u00B0";
+        Math.round(heading(f, i) * 180 / Math.PI) + "\u00B0" +
+        ctrl.map(function (c) {
+          var x = c.v[f * n + i];
+          return " \u00B7 " + c.name + " " + (c.whole || !isFinite(x) ? String(x) : String(Number(x.toPrecision(4))));
+        }).join("");
     }
 
     function draw() {

@@ -29,10 +29,18 @@ field           bytes       meaning, quantisation
 ``targets``     8 T         float32 pairs, m
 ``pick_frame``  4 T         uint32, first frame in which target k is picked (F = never);
                             picks never revert, so this is the whole (F, T) mask
+``controller``  4 F n each  the per-robot fields of the controller's own state
+                            (:attr:`~swarmforage.recording.Recording.controller`
+                            arrays of shape ``(F, n)``, at most
+                            :data:`MAX_PLAYER_FIELDS`), float32: a list of
+                            ``{"name", "whole", "values"}`` (``whole``: an integer or
+                            bool field); shown for the hovered or clicked robot
 ==============  ==========  =======================================================
 
 About ``(8 + 7 n) F`` bytes before base64 (× 4/3), plus 18 kB of player: a 10-minute,
-36-robot recording at 2 frames/s (F = 1201) gives a 0.42 MB page; an hour, 2.5 MB.
+36-robot recording at 2 frames/s (F = 1201) gives a 0.42 MB page; an hour, 2.5 MB. Each
+per-robot controller field adds ``4 n F`` (RepAtt's ``p_t``: 0.23 MB more for those 10 minutes).
+Other controller fields (a number, or more than one value per robot) are not shown.
 """
 
 from __future__ import annotations
@@ -58,10 +66,12 @@ from .scene import (NEST_COLOUR, PICKED_COLOUR, RING_FACTOR, SIGNAL_COLOURS, STA
                     WALL_COLOUR, caption_text)
 
 __all__ = ["player_data", "recording_html", "player_document", "write_player", "check_html_out", "PlayerInfo",
-           "DEFAULT_SPEED"]
+           "DEFAULT_SPEED", "MAX_PLAYER_FIELDS"]
 
 #: Simulated seconds per real second when the page opens (a 10-minute run plays in 30 s).
 DEFAULT_SPEED = 20
+#: Most per-robot controller fields the page holds (the first ones of ``Recording.controller``; 4 F n bytes each).
+MAX_PLAYER_FIELDS = 8
 _FALLBACK = "#8c564b"  # a state added later without a colour
 _ids = itertools.count(1)
 
@@ -78,6 +88,14 @@ class PlayerInfo:
 
 def _b64(a: np.ndarray, dtype: str) -> str:
     return base64.b64encode(np.ascontiguousarray(a, dtype=dtype).tobytes()).decode("ascii")
+
+
+def _controller_fields(rec: Recording) -> list[dict]:
+    """The per-robot controller fields, ``(F, n)``, as float32 (up to :data:`MAX_PLAYER_FIELDS`; module docstring)."""
+    shape = (rec.n_frames, rec.n_robots)
+    fields = [(name, a) for name, a in rec.controller.items() if a.shape == shape][:MAX_PLAYER_FIELDS]
+    with np.errstate(over="ignore"):  # a float beyond float32's range shows as ±inf
+        return [{"name": name, "whole": a.dtype.kind in "biu", "values": _b64(a, "<f4")} for name, a in fields]
 
 
 def player_data(rec: Recording, speed: float = DEFAULT_SPEED, autoplay: bool = False) -> dict:
@@ -111,6 +129,7 @@ def player_data(rec: Recording, speed: float = DEFAULT_SPEED, autoplay: bool = F
         "carried": _b64(np.clip(rec.carried, 0, 255), "u1"),
         "targets": _b64(rec.targets, "<f4"),
         "pick_frame": _b64(pick_frame, "<u4"),
+        "controller": _controller_fields(rec),
         "states": list(STATE_NAMES),
         "signals": ["silent", *SIGNAL_NAMES],
         "colours": {"state": [STATE_COLOURS.get(s, _FALLBACK) for s in STATE_NAMES],
