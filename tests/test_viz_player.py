@@ -84,8 +84,10 @@ def test_ten_minutes_of_36_robots_at_2_frames_per_s_fit_in_3_mb(tmp_path):
     assert result.censored and rec.n_robots == 36 and rec.n_frames == 1201
     info = write_player(rec, tmp_path / "ten.html")
     assert info.bytes <= 3_000_000
-    # the docstring's size rule: (8 + 7 n) F bytes of arrays, 4/3 for base64, plus the player (18 kB) and targets
-    arrays = (8 + 7 * 36) * 1201 * 4 / 3
+    # the docstring's size rule: (8 + 7 n) F bytes of arrays and 4 n F per per-robot controller field (Random
+    # Walk's p_t), 4/3 for base64, plus the player (18 kB) and targets
+    assert [k for k, a in rec.controller.items() if a.shape == (1201, 36)] == ["p_t"]
+    arrays = ((8 + 7 * 36) * 1201 + 4 * 36 * 1201) * 4 / 3
     assert arrays < info.bytes < arrays + 30_000
 
 

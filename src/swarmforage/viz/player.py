@@ -38,8 +38,9 @@ field           bytes       meaning, quantisation
 ==============  ==========  =======================================================
 
 About ``(8 + 7 n) F`` bytes before base64 (× 4/3), plus 18 kB of player: a 10-minute,
-36-robot recording at 2 frames/s (F = 1201) gives a 0.42 MB page; an hour, 2.5 MB. Each
-per-robot controller field adds ``4 n F`` (RepAtt's ``p_t``: 0.23 MB more for those 10 minutes).
+36-robot recording at 2 frames/s (F = 1201) gives a 0.42 MB page without controller fields; an
+hour, 2.5 MB. Each per-robot controller field adds ``4 n F`` (the ``p_t`` of Random Walk and RepAtt:
+0.23 MB more for those 10 minutes, a 0.67 MB page).
 Other controller fields (a number, or more than one value per robot) are not shown.
 """
 
