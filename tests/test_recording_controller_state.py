@@ -110,6 +110,20 @@ def test_save_load_round_trip_keeps_the_controller_arrays(repatt, saved):
     np.testing.assert_array_equal(back.state, rec.state)
 
 
+def test_number_fields_nested_names_and_dtypes_round_trip(tmp_path):
+    """A number field is (F,), a nested record's field keeps its dotted name, each dtype is kept."""
+    from tests.test_recording import make_recording
+
+    rec = make_recording()  # 21 frames, 4 robots
+    fields = {"count": np.arange(21, dtype=np.int32), "base.p_t": np.linspace(0, 1, 84).reshape(21, 4),
+              "flag": np.arange(84).reshape(21, 4) % 2 == 0, "grid": np.ones((21, 4, 3), np.float32)}
+    back = load(save(dataclasses.replace(rec, controller=fields), tmp_path / "nested.npz"))
+    assert list(back.controller) == list(fields)
+    for name, a in fields.items():
+        assert back.controller[name].dtype == a.dtype and back.controller[name].shape == a.shape
+        np.testing.assert_array_equal(back.controller[name], a)
+
+
 def test_an_old_file_without_controller_arrays_loads_with_an_empty_dict(saved, tmp_path):
     """A file as ``save`` wrote it before (the same arrays, no ``controller/``) still loads."""
     z = {k: v for k, v in _arrays(saved).items() if not k.startswith(CONTROLLER_PREFIX)}
@@ -179,7 +193,7 @@ def test_an_oversized_controller_array_is_refused_before_it_is_inflated(saved, t
         base = sum(i.file_size for i in zf.infolist())
     monkeypatch.setattr(recording, "MAX_RECORDING_BYTES", base + 1_000_000)
     assert load(saved).n_frames == F  # the file as saved is under the limit
-    z[CONTROLLER_PREFIX + "big"] = np.zeros((F, 2000))  # 81 · 2000 · 8 = 1.3 MB unpacked, compresses to almost nothing
+    z[CONTROLLER_PREFIX + "big"] = np.zeros((F, 2000))  # 81 · 2000 · 8 B = 1.3 MB unpacked, packs small
     with pytest.raises(ConfigError, match=r"bad.npz.*unpacks to [0-9,]+ bytes, over the limit"):
         load(_rewrite(tmp_path, z))
 

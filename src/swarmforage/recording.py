@@ -85,7 +85,7 @@ _FRAME_DTYPES = {
     "picked": np.bool_,
 }
 _SCALARS = ("arena_side", "nest_radius", "robot_radius")
-#: Prefix of the file's arrays that hold the controller's own state (``controller/p_t``); no other array name has a ``/``.
+#: Prefix of the file's arrays holding the controller's own state (``controller/p_t``); no other name has a ``/``.
 CONTROLLER_PREFIX = "controller/"
 #: A controller field's name: Python identifiers joined by dots (a nested record's fields, ``base.p_t``).
 _FIELD_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*")
