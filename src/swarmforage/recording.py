@@ -136,7 +136,7 @@ class Recording:
         check_arrays({name: getattr(self, name) for name in (*_FRAME_DTYPES, "targets")}, "recording")
         check_scalars({name: getattr(self, name) for name in _SCALARS}, "recording")
         check_controller(self.controller, int(np.shape(self.times)[0]), "recording")
-        object.__setattr__(self, "controller", {k: _readonly(np.asarray(v)) for k, v in self.controller.items()})
+        object.__setattr__(self, "controller", {k: readonly(np.asarray(v)) for k, v in self.controller.items()})
 
     @property
     def n_frames(self) -> int:
@@ -291,7 +291,8 @@ def controller_frame(views: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     return {name: np.array(v) for name, v in views.items() if np.asarray(v).dtype.kind in "biuf"}
 
 
-def _readonly(a: np.ndarray) -> np.ndarray:
+def readonly(a: np.ndarray) -> np.ndarray:
+    """A read-only view of ``a`` (its data shared, writes refused)."""
     v = a.view()
     v.flags.writeable = False
     return v

@@ -26,6 +26,7 @@ from .core.errors import PluginError, plugin_raised
 from .modes import DRIVE, GOAL_NEST, HOLD, NO_OVERRIDE
 from .backend import Backend, RunViews
 from .result import RunResult
+from .recording import readonly
 from .version import code_version
 
 __all__ = ["simulate", "Simulation", "Progress", "NumbaBackend", "PluginError", "Backend"]
@@ -316,12 +317,6 @@ def run_result(config: SimConfig, seed: int, *, steps: int, picked: int, deliver
     )
 
 
-def _readonly(a: np.ndarray) -> np.ndarray:
-    v = a.view()
-    v.flags.writeable = False
-    return v
-
-
 class Simulation:
     """One simulation advanced step by step (the step API).
 
@@ -555,52 +550,52 @@ class Simulation:
     @property
     def positions(self) -> np.ndarray:
         """(n, 2) m."""
-        return _readonly(self._views.xy.T)
+        return readonly(self._views.xy.T)
 
     @property
     def headings(self) -> np.ndarray:
         """(n,) rad in [−π, π)."""
-        return _readonly(self._views.heading)
+        return readonly(self._views.heading)
 
     @property
     def modes(self) -> np.ndarray:
         """(n,) codes of :data:`swarmforage.modes.STATE_NAMES`."""
-        return _readonly(self._views.mode)
+        return readonly(self._views.mode)
 
     @property
     def carried(self) -> np.ndarray:
         """(n,) targets each robot carries."""
-        return _readonly(self._views.carried)
+        return readonly(self._views.carried)
 
     @property
     def broadcasts(self) -> np.ndarray:
         """(n,) signal of the last step: 0 silent, 1 repulsion, 2 attraction."""
-        return _readonly(self._views.bcast)
+        return readonly(self._views.bcast)
 
     @property
     def intensities(self) -> np.ndarray:
         """(n, 2) filtered intensities (repulsion, attraction) at the last closed filter block."""
-        return _readonly(self._views.curr.T)
+        return readonly(self._views.curr.T)
 
     @property
     def intensity_changes(self) -> np.ndarray:
         """(n, 2) ΔI of the last closed block (what RepAtt's gains follow)."""
-        return _readonly(self._views.dI.T)
+        return readonly(self._views.dI.T)
 
     @property
     def heard(self) -> np.ndarray:
         """(n, 2) sources heard (repulsion, attraction) in the last hearing phase."""
-        return _readonly(self._views.cnt.T)
+        return readonly(self._views.cnt.T)
 
     @property
     def found(self) -> np.ndarray:
         """(n,) targets each robot sees now (the ``found`` of SPEC §3)."""
-        return _readonly(self._views.seen_cnt)
+        return readonly(self._views.seen_cnt)
 
     @property
     def seen_table(self) -> np.ndarray:
         """(n, T) target indices: row i's first ``found[i]`` entries are the targets robot i sees (in the engine's order)."""
-        return _readonly(self._views.seen_list)
+        return readonly(self._views.seen_list)
 
     @property
     def deciding(self) -> np.ndarray:
@@ -632,9 +627,9 @@ class Simulation:
                 if hasattr(value, "_asdict"):
                     add(f"{prefix}{name}.", value)
                 elif isinstance(value, np.ndarray):
-                    out[prefix + name] = _readonly(value)
+                    out[prefix + name] = readonly(value)
                 else:
-                    out[prefix + name] = _readonly(np.asarray(value))
+                    out[prefix + name] = readonly(np.asarray(value))
 
         add("", self._views.controller_state)
         return out
@@ -643,12 +638,12 @@ class Simulation:
     def seen(self) -> list[np.ndarray]:
         """Per robot, the indices of the targets it sees now."""
         se = self._views
-        return [_readonly(se.seen_list[i, :se.seen_cnt[i]]) for i in range(se.seen_cnt.shape[0])]
+        return [readonly(se.seen_list[i, :se.seen_cnt[i]]) for i in range(se.seen_cnt.shape[0])]
 
     @property
     def picked(self) -> np.ndarray:
         """(T,) bool, targets picked so far."""
-        return _readonly(self._views.picked.astype(bool))
+        return readonly(self._views.picked.astype(bool))
 
     @property
     def picked_count(self) -> int:
@@ -662,7 +657,7 @@ class Simulation:
     @property
     def targets(self) -> np.ndarray:
         """(T, 2) m."""
-        return _readonly(self._views.targets)
+        return readonly(self._views.targets)
 
     def snapshot(self) -> tuple:
         """(step, positions, headings, modes, carried, broadcasts, picked) copies, as a recording frame."""
