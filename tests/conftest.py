@@ -30,7 +30,8 @@ SLOW_MODULES = frozenset({
     "test_simulation_steps", "test_viz_animate", "test_viz_browser", "test_viz_notebook", "test_viz_player",
     "test_viz_server",
     # compile-heavy or subprocess-heavy modules added with the design, RL, backend and reliability work
-    "test_backend", "test_controller_interface", "test_controllers_mlp", "test_design_evolve", "test_design_tune",
+    "test_backend", "test_controller_interface", "test_controllers_mlp", "test_design_evolve", "test_design_evolve_loop",
+    "test_design_tune",
     "test_docs_commands", "test_engine_safety", "test_envs_example", "test_envs_tasks", "test_experiments_claims_rules",
     "test_models_noise_fields", "test_plugins_cache", "test_plugins_cli", "test_reliability_inputs",
     "test_reliability_ledgers", "test_reliability_server",

@@ -8,7 +8,9 @@ ledgers.
 
 ``local``
     :class:`concurrent.futures.ProcessPoolExecutor` over all cores with an explicit
-    ``spawn`` context (chosen when the executor starts, never at import). Each worker starts
+    ``spawn`` context (chosen when the executor starts, never at import); every worker
+    process is spawned by ``start()`` (not on demand), so it starts up while the caller
+    prepares its runs, and the pool lives until ``close()``. Each worker starts
     with ``NUMBA_NUM_THREADS=1`` (and one BLAS thread) in its environment, ignores SIGINT
     (the coordinator handles Ctrl-C) and calls the experiment's ``warm`` function once,
     which loads the compiled kernel from numba's on-disk cache (``cache=True``).
@@ -207,6 +209,11 @@ class LocalExecutor(Executor):
             os.environ.update(WORKER_ENV)
             self._pool = cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"),
                                                 initializer=_prepare_worker, initargs=(warm,))
+            # The pool spawns a process per task submitted while none is idle: one no-op task per
+            # worker starts them all now, so their start-up (import, warm, ~1-3 s each) runs while
+            # the caller prepares its first runs instead of after it.
+            for _ in range(self.workers):
+                self._pool.submit(os.getpid)
 
     def map(self, run, chunks):
         if self._pool is None:

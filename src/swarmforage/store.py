@@ -139,6 +139,8 @@ CREATE TABLE IF NOT EXISTS plugins (experiment TEXT NOT NULL, plugin TEXT NOT NU
                                     PRIMARY KEY (experiment, plugin));
 """
 
+#: Values per ``IN (...)`` list of a query (below SQLite's oldest limit of 999 variables).
+_IN_BATCH = 500
 #: Page size (bytes) of new ledgers.
 PAGE_SIZE = 32768
 _SQLITE_MAGIC = b"SQLite format 3\x00"
@@ -632,14 +634,34 @@ class Store:
         return self._layouts[layout_json]
 
     # -- reading ------------------------------------------------------------------
-    def _point_rows(self, experiment: str | None) -> dict[int, tuple]:
-        """``{point: (experiment, labels_json, config_key, config_json, run-key builder)}``."""
-        where, args = ("WHERE p.experiment = ?", (experiment,)) if experiment is not None else ("", ())
-        return {pid: (exp, labels, key, config, _Keys(config)) for pid, exp, labels, key, config in self._con.execute(
-            "SELECT p.point, p.experiment, p.labels_json, p.config_key, c.config_json FROM points p "
-            f"JOIN configs c USING (config_key) {where}", args)}
+    def _point_rows(self, experiment: str | None, config_keys: Iterable[str] | None = None) -> dict[int, tuple]:
+        """``{point: (experiment, labels_json, config_key, config_json, run-key builder)}`` (of the
+        configurations ``config_keys`` only, when given)."""
+        select = ("SELECT p.point, p.experiment, p.labels_json, p.config_key, c.config_json FROM points p "
+                  "JOIN configs c USING (config_key)")
+        if config_keys is None:
+            where, args = ("WHERE p.experiment = ?", (experiment,)) if experiment is not None else ("", ())
+            rows: Iterable[tuple] = self._con.execute(f"{select} {where}", args)
+        else:
+            rows = []
+            wanted = sorted(set(config_keys))
+            for i in range(0, len(wanted), _IN_BATCH):  # the (experiment, config_key, ...) index finds each
+                part = wanted[i:i + _IN_BATCH]
+                cond = f"p.config_key IN ({', '.join('?' * len(part))})"
+                if experiment is not None:
+                    rows.extend(self._con.execute(f"{select} WHERE p.experiment = ? AND {cond}", (experiment, *part)))
+                else:
+                    rows.extend(self._con.execute(f"{select} WHERE {cond}", part))
+        return {pid: (exp, labels, key, config, _Keys(config)) for pid, exp, labels, key, config in rows}
 
-    def _run_rows(self, points: dict[int, tuple], columns: str, experiment: str | None):
+    def _run_rows(self, points: dict[int, tuple], columns: str, experiment: str | None, only_points: bool = False):
+        """Rows of ``columns`` of the runs of ``experiment`` (all when ``None``), or of the grid points
+        ``points`` only when ``only_points``."""
+        if only_points:
+            ids = sorted(points)
+            return [row for i in range(0, len(ids), _IN_BATCH) for row in self._con.execute(
+                f"SELECT {columns} FROM runs WHERE point IN ({', '.join('?' * len(ids[i:i + _IN_BATCH]))})",
+                ids[i:i + _IN_BATCH])]
         if experiment is None:
             return self._con.execute(f"SELECT {columns} FROM runs")
         return self._con.execute(f"SELECT {columns} FROM runs WHERE point IN "
@@ -688,9 +710,12 @@ class Store:
     def _labels_of(self, point: int, labels_json: str) -> dict[str, Any]:
         return _json_object(self.path, labels_json, f"labels_json of grid point {point}")
 
-    def runs(self, experiment: str, with_results: bool = False) -> list[StoredRun]:
-        """Every stored run of ``experiment``, ordered by ``run_key`` (independent of finishing order)."""
-        points = self._point_rows(experiment)
+    def runs(self, experiment: str, with_results: bool = False,
+             config_keys: Iterable[str] | None = None) -> list[StoredRun]:
+        """Every stored run of ``experiment`` (of the configurations ``config_keys`` only, when given:
+        then it costs what those runs cost, not the whole experiment), ordered by ``run_key``
+        (independent of finishing order)."""
+        points = self._point_rows(experiment, config_keys)
         labels = {pid: self._labels_of(pid, p[1]) for pid, p in points.items()}
         cols = "run_key, point, rep, seed, t_90, t_end, censored"
         if with_results:
@@ -699,7 +724,7 @@ class Store:
         metrics = self._metric_values()
         parsed: dict[int, Any] = {}
         out = []
-        for row in self._run_rows(points, cols, experiment):
+        for row in self._run_rows(points, cols, experiment, config_keys is not None):
             _, _, config_key, config_json, key = points[row[1]]
             result = None
             run_key = key(row[0], row[3])
@@ -866,8 +891,11 @@ class _StoreV1(Store):
     def experiments(self) -> list[str]:
         return [e for (e,) in self._con.execute("SELECT DISTINCT experiment FROM runs ORDER BY experiment")]
 
-    def runs(self, experiment: str, with_results: bool = False) -> list[StoredRun]:
-        return self._runs_where("experiment = ?", (experiment,), with_results)
+    def runs(self, experiment: str, with_results: bool = False,
+             config_keys: Iterable[str] | None = None) -> list[StoredRun]:
+        found = self._runs_where("experiment = ?", (experiment,), with_results)
+        wanted = None if config_keys is None else set(config_keys)
+        return found if wanted is None else [r for r in found if r.config_key in wanted]
 
     def _runs_where(self, where: str, args: tuple, with_results: bool) -> list[StoredRun]:
         cols = "run_key, experiment, labels_json, rep, seed, config_key, t_90, t_end, censored"

@@ -95,10 +95,7 @@ class OpenAIES:
 
     def __init__(self, x0: np.ndarray, sigma0: float, popsize: int | None, seed: int):
         n = len(x0)
-        popsize = popsize if popsize is not None else 4 + int(3 * math.log(n))
-        if popsize < 2 or popsize % 2:
-            raise ConfigError("popsize", popsize, "must be an even number >= 2 for openai-es (antithetic pairs)")
-        self.popsize = int(popsize)
+        self.popsize = self.popsize_for(popsize, n)
         self.theta = np.asarray(x0, dtype=float).copy()
         self._sigma = float(sigma0)
         self.lr = float(sigma0) / 5.0
@@ -107,6 +104,14 @@ class OpenAIES:
         self.v = np.zeros(n)
         self.t = 0
         self._eps: np.ndarray | None = None
+
+    @staticmethod
+    def popsize_for(popsize: int | None, n: int) -> int:
+        """The population size for ``n`` weights (default 4 + ⌊3 ln n⌋); an odd one is a :class:`ConfigError`."""
+        popsize = popsize if popsize is not None else 4 + int(3 * math.log(n))
+        if popsize < 2 or popsize % 2:
+            raise ConfigError("popsize", popsize, "must be an even number >= 2 for openai-es (antithetic pairs)")
+        return int(popsize)
 
     def ask(self) -> list[np.ndarray]:
         half = self.rng.standard_normal((self.popsize // 2, self.theta.size))
@@ -297,8 +302,8 @@ def evolve(base: SimConfig, instances: Mapping[str, Sequence[Any]] | Sequence[Ma
     base = _mlp_base(base, hidden)
     h = base.controller.hidden
     x0 = np.array(flatten(base.controller.weights))
-    strategy = _STRATEGIES[method](x0, sigma0, popsize, seed)
-    pop = strategy.popsize
+    if method == "openai-es":
+        OpenAIES.popsize_for(popsize, x0.size)  # checked before any worker starts
 
     state = {"before": 0, "sweep": 0}
     tracker: dict[str, Any] = {"bar": None}
@@ -310,16 +315,20 @@ def evolve(base: SimConfig, instances: Mapping[str, Sequence[Any]] | Sequence[Ma
 
     objective = Objective(base, instances, metric=metric, reference=reference, store=store, workers=workers,
                           executor=executor, scheduler=scheduler, namespace=NAMESPACE, progress=on_progress)
-    n_inst = len(objective.instances)
-    ids = list(range(n_inst))
-    per_gen = (pop + (reference is not None)) * n_inst * reps
-    total = generations * per_gen + validate * n_inst * (1 + (reference is not None))
-    import pandas as pd
-
-    tracker["bar"] = bar(total, f"evolve {method}", unit="runs", disable=not progress)
-    gen_rows, hist_rows = [], []
-    best_so_far = math.inf
     try:
+        # the workers start up (seconds each) while this process builds the strategy and its tables
+        objective.start()
+        strategy = _STRATEGIES[method](x0, sigma0, popsize, seed)
+        pop = strategy.popsize
+        n_inst = len(objective.instances)
+        ids = list(range(n_inst))
+        per_gen = (pop + (reference is not None)) * n_inst * reps
+        total = generations * per_gen + validate * n_inst * (1 + (reference is not None))
+        import pandas as pd
+
+        tracker["bar"] = bar(total, f"evolve {method}", unit="runs", disable=not progress)
+        gen_rows, hist_rows = [], []
+        best_so_far = math.inf
         for g in range(generations):
             xs = strategy.ask()
             cands = [network_candidate(x, h) for x in xs]
@@ -349,7 +358,8 @@ def evolve(base: SimConfig, instances: Mapping[str, Sequence[Any]] | Sequence[Ma
             spent_validation = len(vobj.requested)
             advance(tracker["bar"], total, f"validated, score {score_summary(vdf)['score']:.3f}")
     finally:
-        tracker["bar"].close()
+        if tracker["bar"] is not None:
+            tracker["bar"].close()
         objective.close()
     validation = _instance_summary(vdf, objective.instances) if len(vdf) else pd.DataFrame()
     score = float(validation["score"].iloc[-1]) if len(validation) else math.nan

@@ -337,12 +337,31 @@ class Objective:
         return out
 
     # -- evaluation -------------------------------------------------------------------------
-    def _run_function(self, specs: Sequence[RunSpec]):
-        """The plain simulation, or one with the custom metric and the plug-ins the runs name."""
+    def start(self) -> None:
+        """Open the ledger and start the workers now, so that they start up (spawn, import, load the
+        kernel: seconds each) while the caller goes on; :meth:`evaluate` does it itself when needed.
+
+        The workers are warmed as the first sweep would warm them: with the plain simulation's
+        ``warm`` when the base and reference configurations of the first instance need no custom
+        metric and no plug-in, else not at all.
+        """
+        from ..batch import _caller_hidden_from_spawn
+        from ..experiments.runners import warm_simulation
+
+        self._res.open()
+        assert self._res.runner is not None
+        configs = [self._config_json({}, 0)] + ([self._config_json(None, 0)] if self.reference is not None else [])
+        warm = warm_simulation if self._run_function(configs) is None else None
+        with _caller_hidden_from_spawn():
+            self._res.runner.start(warm)
+
+    def _run_function(self, config_jsons: Iterable[str]):
+        """The plain simulation (``None``), or one with the custom metric and the plug-ins the
+        configurations name."""
         from ..experiments.runners import SimulationWithExtras
         from ..plugins import in_use
 
-        plugins = in_use(json.loads(cj) for cj in {s.config_json for s in specs})
+        plugins = in_use(json.loads(cj) for cj in set(config_jsons))
         if self.metric == "t_90" and not plugins:
             return None
         from ..metrics import get_metric
@@ -376,7 +395,7 @@ class Objective:
         if missing:
             self._res.open()
             experiment = _Runs(name=self.namespace, title="tuning runs", grid=_no_grid, table=_no_table,
-                               run=self._run_function(missing), fixed=tuple(missing))
+                               run=self._run_function(s.config_json for s in missing), fixed=tuple(missing))
             assert self._res.runner is not None
             with _caller_hidden_from_spawn():
                 outcome = run_sweep(experiment, self._res.ledger, self._res.runner, progress=self.progress)
@@ -385,7 +404,7 @@ class Objective:
                                         "runs of this step stored; run again with the same store to continue")
             if outcome.failed:
                 raise RuntimeError(f"{outcome.failed} runs failed (not stored): " + "; ".join(outcome.errors))
-            self._read_values({s.run_key for s in missing})
+            self._read_values(missing)
         rows = []
         for c_id, cand in enumerate(candidates):
             for i in instance_ids:
@@ -404,10 +423,14 @@ class Objective:
                                  spec.run_key, ref_key))
         return pd.DataFrame(rows, columns=list(EVALUATION_COLUMNS))
 
-    def _read_values(self, keys: set[str] | None) -> None:
-        """Cache ``(value, censored)`` of the stored runs ``keys`` (every stored run of the namespace
-        when ``None``) (module docstring, "Values")."""
-        runs = {r.run_key: r for r in self._res.ledger.runs(self.namespace) if keys is None or r.run_key in keys}
+    def _read_values(self, specs: Sequence[RunSpec] | None) -> None:
+        """Cache ``(value, censored)`` of the stored runs of ``specs`` (every stored run of the
+        namespace when ``None``) (module docstring, "Values"). Only the runs of the specs'
+        configurations are read, so a generation's read costs its own runs, not the ledger's."""
+        keys = None if specs is None else {s.run_key for s in specs}
+        config_keys = None if specs is None else {s.config_key for s in specs}
+        runs = {r.run_key: r for r in self._res.ledger.runs(self.namespace, config_keys=config_keys)
+                if keys is None or r.run_key in keys}
         metrics = self._res.ledger.metrics(self.namespace) if self.metric != "t_90" else {}
         for key in (runs if keys is None else keys):
             run = runs.get(key)
