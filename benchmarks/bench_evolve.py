@@ -2,7 +2,8 @@
 
     .venv/bin/python benchmarks/bench_evolve.py [--seconds 5] [--pairs 5] [--generations 12] [--popsize 8]
                                                 [--reps 2] [--validate 10] [--workers N] [--max-time 3000]
-                                                [--compare] [--store evolve-bench.sqlite] [--skip-speed | --speed-only]
+                                                [--compare] [--store evolve-bench.sqlite]
+                                                [--skip-speed | --speed-only | --throughput-only] [--profile]
 
 1. Speed (one process, warm numba cache): robot-steps/s of complete simulations of the standard
    scenario (One50m, 36 robots, N100-Q40) under RepAtt and under the mlp controller (the
@@ -19,6 +20,15 @@
    best gains A4m100d-R1m10d) on the same ``--validate`` fresh seeds per world: mean t_90 with its
    95 % t-interval per world. Its throughput — robot-steps of all its runs per wall second,
    and per worker — is printed beside RepAtt's single-process kernel rate.
+
+``--throughput-only``: step 3's throughput alone, on a short evolution (3 generations unless
+``--generations`` says otherwise, no validation unless ``--validate`` says otherwise, a new
+ledger), between two measurements of RepAtt's kernel rate (``--seconds`` each, one process):
+robot-steps/s of the evolution per worker as a fraction of their mean, the load average printed
+before and after. ``--profile`` (with step 3 or ``--throughput-only``): the evolution's workers
+time their runs (``evolve_loop_timing.py``; the same results) and the wall time is split into
+shares: inside runs, start-up, generations' idle heads and tails, the coordinator alone; plus the
+rate of the mlp and RW runs inside ``simulate``, as a fraction of RepAtt's.
 
 Prints figures; asserts nothing. The figures are only meaningful on an otherwise idle machine.
 """
@@ -55,6 +65,27 @@ def rate(config, seconds: float) -> float:
         steps += r.steps * config.swarm.n_robots
         seed += 1
     return steps / (time.perf_counter() - t0)
+
+
+def rates(config, seconds: float) -> tuple[float, float]:
+    """Robot-steps per wall second and per CPU second of this process, of complete simulations for ``seconds``."""
+    from swarmforage import simulate
+
+    simulate(config.replace(run={"max_time": 1.0}), 0)  # compiled (or loaded) first
+    steps, seed, t0, c0 = 0, 0, time.perf_counter(), time.process_time()
+    while time.perf_counter() - t0 < seconds:
+        r = simulate(config, seed)
+        steps += r.steps * config.swarm.n_robots
+        seed += 1
+    return steps / (time.perf_counter() - t0), steps / (time.process_time() - c0)
+
+
+def cpu_seconds() -> float:
+    """CPU seconds (user + system) of this process and of its finished (reaped) child processes."""
+    import resource
+
+    me, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + children.ru_utime + children.ru_stime
 
 
 def speed(seconds: float, max_time: float, pairs: int = 5) -> float:
@@ -113,22 +144,113 @@ def t_interval(x: np.ndarray) -> str:
     return f"{m:8.1f} ± {half:6.1f}"
 
 
+def evolve_measured(base, instances, store: Path, args, common: dict[str, Any]):
+    """Step 3's evolution (CMA-ES, validated on ``--validate`` seeds); with ``--profile`` its runs are
+    timed in the workers and the shares of its wall time printed (module docstring)."""
+    from swarmforage import evolve
+
+    if not args.profile:
+        return evolve(base, instances, method="cma", store=store, validate=args.validate, **common)
+    from evolve_loop_timing import TimingExecutor, shares, timed_objective
+
+    executor = TimingExecutor(args.workers)
+    t0 = time.time()
+    with timed_objective() as spans:
+        result = evolve(base, instances, method="cma", store=store, validate=args.validate,
+                        **{**common, "workers": None}, executor=executor)
+    t1 = time.time()
+    parts = shares(executor.timings, spans, t0, t1, executor.workers)
+    print(f"  profile of the evolution's {executor.workers} workers' wall time ({len(executor.timings)} runs, "
+          f"{len(spans)} evaluations, {t1 - t0:.1f} s): " + ", ".join(f"{k} {v:.1%}" for k, v in parts.items()),
+          flush=True)
+    firsts = sorted(min(t["start"] for t in executor.timings if t["pid"] == p) - t0
+                    for p in {t["pid"] for t in executor.timings})
+    print(f"    start-up: the first generation was asked for {spans[0][0] - t0:.1f} s after evolve() was called "
+          f"(the strategy built, cma imported); the workers' first runs began at " +
+          ", ".join(f"{x:.1f}" for x in firsts) + " s", flush=True)
+    for kind in ("mlp", "rw"):
+        mine = [t for t in executor.timings if t["kind"] == kind]
+        if mine:
+            n = sum(t["robot_steps"] for t in mine)
+            print(f"    {kind} runs: {len(mine)}, {n / 1e6:.1f} M robot-steps; inside simulate() "
+                  f"{n / sum(t['simulate'] for t in mine) / 1e6:.2f} M robot-steps per wall s, "
+                  f"{n / sum(t['simulate_cpu'] for t in mine) / 1e6:.2f} M per CPU s", flush=True)
+    return result
+
+
+def report_throughput(store: Path, base, wall: float, workers: int | None, repatt_rate: float) -> None:
+    """Print the evolution's robot-steps per wall second, in all and per worker, and per worker / RepAtt's rate."""
+    steps = robot_steps(store, ["evolve", "evolve-validate"], base.swarm.n_robots, base.run.dt)
+    workers = workers or os.cpu_count() or 1
+    print(f"  evolution throughput {steps / wall / 1e6:.2f} M robot-steps/s over {workers} workers "
+          f"({steps / wall / workers / 1e6:.2f} M per worker)"
+          + (f" = {steps / wall / workers / repatt_rate:.2f} x RepAtt's kernel rate per core"
+             if math.isfinite(repatt_rate) else ""), flush=True)
+
+
+def throughput_only(args) -> None:
+    """``--throughput-only``: RepAtt's kernel rate, a short evolution's throughput, RepAtt's rate again."""
+    from swarmforage import SimConfig
+
+    def load() -> str:
+        return " ".join(f"{v:.2f}" for v in os.getloadavg())
+
+    repatt = SimConfig.from_dict({"run": {"max_time": args.max_time}})
+    base = SimConfig.from_dict({"controller": {"kind": "mlp"}, "comm": {"noise": 1.0, "queue": 40},
+                                "run": {"max_time": args.max_time}})
+    store = Path(args.store or f"evolve-throughput-{os.getpid()}.sqlite")
+    if store.exists():
+        raise SystemExit(f"--store {store} exists: the throughput needs a new ledger (stored runs are not rerun)")
+    print(f"evolution throughput: {args.generations} generations x {args.popsize} vectors, {args.reps} reps x "
+          f"{len(WORLDS)} worlds, validate {args.validate}, max_time {args.max_time:g} s; load average {load()}",
+          flush=True)
+    before, before_cpu = rates(repatt, args.seconds)
+    print(f"  RepAtt N100-Q40 kernel rate before: {before / 1e6:.2f} M robot-steps/s ({before_cpu / 1e6:.2f} M per "
+          "CPU s; one process)", flush=True)
+    common = dict(generations=args.generations, popsize=args.popsize, reps=args.reps, workers=args.workers,
+                  sigma0=0.5, seed=0, progress=False)
+    c0 = cpu_seconds()
+    result = evolve_measured(base, {"world": WORLDS}, store, args, common)
+    cpu = cpu_seconds() - c0  # the coordinator's and the workers' (reaped when the evolution closed its pool)
+    after, after_cpu = rates(repatt, args.seconds)
+    print(f"  RepAtt N100-Q40 kernel rate after: {after / 1e6:.2f} M robot-steps/s ({after_cpu / 1e6:.2f} M per "
+          f"CPU s); load average {load()}", flush=True)
+    print(f"  {result.runs} runs, {result.wall_s:.1f} s wall, {cpu:.1f} CPU s (coordinator and workers)", flush=True)
+    report_throughput(store, base, result.wall_s, args.workers, (before + after) / 2)
+    steps = robot_steps(store, ["evolve", "evolve-validate"], base.swarm.n_robots, base.run.dt)
+    print(f"  per CPU second (what a machine with a free core per process would give, less the idle waits of the "
+          f"profile's start-up, heads and tails): {steps / cpu / 1e6:.2f} M robot-steps = "
+          f"{steps / cpu / ((before_cpu + after_cpu) / 2):.2f} x RepAtt's per CPU second", flush=True)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--seconds", type=float, default=5.0, help="seconds per speed measurement")
     ap.add_argument("--pairs", type=int, default=5, help="rounds of alternating RepAtt / mlp speed pairs")
-    ap.add_argument("--generations", type=int, default=12)
+    ap.add_argument("--generations", type=int, default=None, help="default 12 (3 with --throughput-only)")
     ap.add_argument("--popsize", type=int, default=8)
     ap.add_argument("--reps", type=int, default=2, help="repetitions per world per generation")
-    ap.add_argument("--validate", type=int, default=10, help="fresh seeds per world for the comparison")
+    ap.add_argument("--validate", type=int, default=None,
+                    help="fresh seeds per world for the comparison (default 10; 0 with --throughput-only)")
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--max-time", type=float, default=3000.0, help="run.max_time of the evolution's runs (s)")
     ap.add_argument("--store", default=None, help="ledger (default: a new one in the current folder)")
     ap.add_argument("--compare", action="store_true", help="also compare CMA-ES and OpenAI-ES on the same budget")
     ap.add_argument("--skip-speed", action="store_true")
     ap.add_argument("--speed-only", action="store_true", help="only step 1 (the kernel speed)")
+    ap.add_argument("--throughput-only", action="store_true",
+                    help="only the evolution's throughput, on a short evolution, beside RepAtt's kernel rate")
+    ap.add_argument("--profile", action="store_true",
+                    help="time the evolution's runs in the workers and print where its wall time goes")
     ap.add_argument("--out", default="evolve-bench", help="folder for best.toml and fitness.png")
     args = ap.parse_args()
+    if args.generations is None:
+        args.generations = 3 if args.throughput_only else 12
+    if args.validate is None:
+        args.validate = 0 if args.throughput_only else 10
+    if args.throughput_only:
+        throughput_only(args)
+        return
 
     from swarmforage import SimConfig, evolve
     from swarmforage.design.evolve import VALIDATION_NAMESPACE
@@ -162,16 +284,11 @@ def main() -> None:
                 result = r  # step 3's evolution (same settings, same store)
     print(f"3. evolution (cma) on {' + '.join(WORLDS)}, N100-Q40 noise, normalised by RW", flush=True)
     if result is None:
-        result = evolve(base, instances, method="cma", store=store, validate=args.validate, **common)
+        result = evolve_measured(base, instances, store, args, common)
     wall = result.wall_s
     paths = result.save(args.out)
-    steps = robot_steps(store, ["evolve", "evolve-validate"], base.swarm.n_robots, base.run.dt)
-    workers = args.workers or os.cpu_count() or 1
     print(f"  {result.runs} runs, {wall:.0f} s wall; best network {paths['best.toml']}, figure {paths['fitness.png']}")
-    print(f"  evolution throughput {steps / wall / 1e6:.2f} M robot-steps/s over {workers} workers "
-          f"({steps / wall / workers / 1e6:.2f} M per worker)"
-          + (f" = {steps / wall / workers / repatt_rate:.2f} x RepAtt's kernel rate per core"
-             if math.isfinite(repatt_rate) else ""), flush=True)
+    report_throughput(store, base, wall, args.workers, repatt_rate)
     # the baselines on the validation's seeds (same namespace, so the same seeds per world)
     with Objective(result.best_config, instances, reference=None, store=store, workers=args.workers,
                    namespace=VALIDATION_NAMESPACE) as obj:
