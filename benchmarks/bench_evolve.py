@@ -1,7 +1,7 @@
 """Neuroevolution: the mlp controller's speed, the evolution's throughput, and an evolved network beside the study's.
 
     .venv/bin/python benchmarks/bench_evolve.py [--seconds 5] [--pairs 5] [--generations 12] [--popsize 8]
-                                                [--reps 2] [--validate 10] [--workers N] [--max-time 3000]
+                                                [--reps 2] [--validate 10] [--workers N] [--max-time 3000] [--decide-every 1]
                                                 [--compare] [--store evolve-bench.sqlite]
                                                 [--skip-speed | --speed-only | --throughput-only] [--profile]
 
@@ -196,7 +196,8 @@ def throughput_only(args) -> None:
         return " ".join(f"{v:.2f}" for v in os.getloadavg())
 
     repatt = SimConfig.from_dict({"run": {"max_time": args.max_time}})
-    base = SimConfig.from_dict({"controller": {"kind": "mlp"}, "comm": {"noise": 1.0, "queue": 40},
+    base = SimConfig.from_dict({"controller": {"kind": "mlp", "decide_every": args.decide_every},
+                                "comm": {"noise": 1.0, "queue": 40},
                                 "run": {"max_time": args.max_time}})
     store = Path(args.store or f"evolve-throughput-{os.getpid()}.sqlite")
     if store.exists():
@@ -229,6 +230,8 @@ def main() -> None:
     ap.add_argument("--pairs", type=int, default=5, help="rounds of alternating RepAtt / mlp speed pairs")
     ap.add_argument("--generations", type=int, default=None, help="default 12 (3 with --throughput-only)")
     ap.add_argument("--popsize", type=int, default=8)
+    ap.add_argument("--decide-every", type=int, default=1,
+                    help="the networks' control period in decisions (controller.decide_every; 4 = 10 Hz, EvoStick's)")
     ap.add_argument("--reps", type=int, default=2, help="repetitions per world per generation")
     ap.add_argument("--validate", type=int, default=None,
                     help="fresh seeds per world for the comparison (default 10; 0 with --throughput-only)")
@@ -263,7 +266,8 @@ def main() -> None:
         if args.speed_only:
             return
     store = Path(args.store or f"evolve-bench-{os.getpid()}.sqlite")
-    base = SimConfig.from_dict({"controller": {"kind": "mlp"}, "comm": {"noise": 1.0, "queue": 40},
+    base = SimConfig.from_dict({"controller": {"kind": "mlp", "decide_every": args.decide_every},
+                                "comm": {"noise": 1.0, "queue": 40},
                                 "run": {"max_time": args.max_time}})
     instances = {"world": WORLDS}
     common = dict(generations=args.generations, popsize=args.popsize, reps=args.reps, workers=args.workers,
