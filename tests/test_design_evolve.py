@@ -158,3 +158,14 @@ def test_the_examples_load():
     best = SimConfig.from_toml(EXAMPLES / "best.toml")
     assert best.controller.kind == "mlp" and best.comm.queue == 40
     assert flatten(best.controller.weights) != flatten(hand_weights(4))
+
+
+def test_the_10hz_example_replays_its_first_validation_run():
+    # examples/evolve/best_10hz.toml, evolved at decide_every = 4 (docs/design_evolve.md): its
+    # header names the first validation run; the ledger had t_90 = 544.9 s for it.
+    best = SimConfig.from_toml(EXAMPLES / "best_10hz.toml")
+    assert best.controller.kind == "mlp" and best.controller.decide_every == 4 and best.comm.queue == 40
+    header = (EXAMPLES / "best_10hz.toml").read_text().splitlines()[2]
+    seed = int(header.split("--seed ")[1].split()[0])
+    from swarmforage import simulate
+    assert simulate(best, seed).t_90 == 544.9
