@@ -163,6 +163,8 @@ def test_the_examples_load():
 def test_the_10hz_example_replays_its_first_validation_run():
     # examples/evolve/best_10hz.toml, evolved at decide_every = 4 (docs/design_evolve.md): its
     # header names the first validation run; the ledger had t_90 = 544.9 s for it.
+    spec = load_evolve_spec(EXAMPLES / "spec_10hz.toml")  # the spec that evolved it (reproduced to the byte)
+    assert spec["base"].controller.decide_every == 4 and spec["base"].run.max_time == 3000.0
     best = SimConfig.from_toml(EXAMPLES / "best_10hz.toml")
     assert best.controller.kind == "mlp" and best.controller.decide_every == 4 and best.comm.queue == 40
     header = (EXAMPLES / "best_10hz.toml").read_text().splitlines()[2]
