@@ -17,10 +17,11 @@ import os
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+
+from sim_rate import sim_rate  # noqa: E402  (benchmarks/, the script's folder, is on sys.path)
 EXAMPLES = {"levy": "levy.py:LEVY", "beacon": "beacon.py:BEACON"}
 
 COLD = """
@@ -42,16 +43,10 @@ def cold(spec: str) -> float:
 
 
 def rate(kind: str, seconds: float) -> float:
-    from swarmforage import SimConfig, simulate
+    """Robot-steps per second of complete standard simulations under the controller ``kind``."""
+    from swarmforage import SimConfig
 
-    config = SimConfig.from_dict({"controller": {"kind": kind}})
-    simulate(config.replace(run={"max_time": 1.0}), 0)
-    steps, seed, t0 = 0, 0, time.perf_counter()
-    while time.perf_counter() - t0 < seconds:
-        r = simulate(config, seed)
-        steps += r.steps * config.swarm.n_robots
-        seed += 1
-    return steps / (time.perf_counter() - t0)
+    return sim_rate(SimConfig.from_dict({"controller": {"kind": kind}}), seconds).steps_per_s
 
 
 def main() -> None:

@@ -48,6 +48,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
+from sim_rate import sim_rate  # noqa: E402  (benchmarks/, the script's folder, is on sys.path)
+
 WORLDS = ["One50m", "Uniform50m"]
 BASELINES: dict[str, dict[str, Any]] = {"RW": {"controller.kind": "rw"},
              "RepAtt N0-Q1": {"controller.kind": "repatt", "comm.noise": 0.0, "comm.queue": 1},
@@ -56,28 +58,13 @@ BASELINES: dict[str, dict[str, Any]] = {"RW": {"controller.kind": "rw"},
 
 def rate(config, seconds: float) -> float:
     """Robot-steps per second of complete simulations of ``config`` (seeds 0, 1, …) for ``seconds``."""
-    from swarmforage import simulate
-
-    simulate(config.replace(run={"max_time": 1.0}), 0)  # compiled (or loaded) first
-    steps, seed, t0 = 0, 0, time.perf_counter()
-    while time.perf_counter() - t0 < seconds:
-        r = simulate(config, seed)
-        steps += r.steps * config.swarm.n_robots
-        seed += 1
-    return steps / (time.perf_counter() - t0)
+    return sim_rate(config, seconds).steps_per_s
 
 
 def rates(config, seconds: float) -> tuple[float, float]:
     """Robot-steps per wall second and per CPU second of this process, of complete simulations for ``seconds``."""
-    from swarmforage import simulate
-
-    simulate(config.replace(run={"max_time": 1.0}), 0)  # compiled (or loaded) first
-    steps, seed, t0, c0 = 0, 0, time.perf_counter(), time.process_time()
-    while time.perf_counter() - t0 < seconds:
-        r = simulate(config, seed)
-        steps += r.steps * config.swarm.n_robots
-        seed += 1
-    return steps / (time.perf_counter() - t0), steps / (time.process_time() - c0)
+    r = sim_rate(config, seconds)
+    return r.steps_per_s, r.steps_per_cpu_s
 
 
 def cpu_seconds() -> float:

@@ -14,25 +14,17 @@ so robot-steps/s is the speed of the engine) with the ratio to the paper form's 
 from __future__ import annotations
 
 import argparse
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 
+from sim_rate import sim_rate  # noqa: E402  (benchmarks/, the script's folder, is on sys.path)
+
 
 def rate(config, seconds: float) -> tuple[float, float]:
     """(runs/s, robot-steps/s) of complete runs of ``config``, seeds 0, 1, ... for ``seconds``."""
-    from swarmforage import simulate
-
-    simulate(config.replace(run={"max_time": 1.0}), 0)  # compile or load the engine first
-    runs = steps = 0
-    t0 = time.perf_counter()
-    while time.perf_counter() - t0 < seconds:
-        r = simulate(config, runs)
-        steps += r.steps * config.swarm.n_robots
-        runs += 1
-    dt = time.perf_counter() - t0
-    return runs / dt, steps / dt
+    r = sim_rate(config, seconds)
+    return r.runs_per_s, r.steps_per_s
 
 
 def main() -> None:
