@@ -157,8 +157,11 @@ def build(path: Path, runs: int, packed: int) -> float:
     return time.monotonic() - start
 
 
-def main(argv=None) -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def synthetic_ledger(description: str, prefix: str, argv=None):
+    """The options shared by the ledger benchmarks, and their ledger: ``--ledger`` if given, else a
+    temporary one; built (:func:`build`) if it does not exist. Returns ``(args, path, tmp)``
+    (``tmp``: the temporary folder to keep alive, or ``None``)."""
+    ap = argparse.ArgumentParser(description=description)
     ap.add_argument("--runs", type=int, default=540_000)
     ap.add_argument("--ledger", type=Path, default=None)
     ap.add_argument("--packed", type=int, default=20_000, help="runs packed one by one through Store.add")
@@ -167,12 +170,17 @@ def main(argv=None) -> None:
     tmp = None
     path = args.ledger
     if path is None:
-        tmp = tempfile.TemporaryDirectory(prefix="bench-ledger-")
+        tmp = tempfile.TemporaryDirectory(prefix=prefix)
         path = Path(tmp.name) / "gains.sqlite"
     if not path.exists():
         took = build(path, args.runs, min(args.packed, args.runs))
         print(f"built {args.runs} runs in {took:.0f} s ({min(args.packed, args.runs)} packed through Store.add, "
               "the rest copies of their packed rows)")
+    return args, path, tmp
+
+
+def main(argv=None) -> None:
+    args, path, tmp = synthetic_ledger(__doc__.split("\n\n")[0], "bench-ledger-", argv)
     from swarmforage.store import open_store
 
     with open_store(path, readonly=True) as st:

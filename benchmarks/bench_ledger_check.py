@@ -16,11 +16,9 @@ the disk (or page cache) read speed plus SQLite's per-page work.
 
 from __future__ import annotations
 
-import argparse
 import os
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -37,22 +35,9 @@ print(f"{t1 - t0:.3f} {t2 - t1:.3f}")
 
 
 def main(argv=None) -> None:
-    from bench_ledger import build
+    from bench_ledger import synthetic_ledger
 
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--runs", type=int, default=540_000)
-    ap.add_argument("--ledger", type=Path, default=None)
-    ap.add_argument("--packed", type=int, default=20_000, help="runs packed one by one through Store.add")
-    ap.add_argument("--keep", action="store_true")
-    args = ap.parse_args(argv)
-    tmp = None
-    path = args.ledger
-    if path is None:
-        tmp = tempfile.TemporaryDirectory(prefix="bench-ledger-check-")
-        path = Path(tmp.name) / "gains.sqlite"
-    if not path.exists():
-        took = build(path, args.runs, min(args.packed, args.runs))
-        print(f"built {args.runs} runs in {took:.0f} s")
+    args, path, tmp = synthetic_ledger(__doc__.split("\n\n")[0], "bench-ledger-check-", argv)
     size = path.stat().st_size
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
     proc = subprocess.run([sys.executable, "-c", _OPEN_TWICE, str(path)], capture_output=True, text=True, env=env)
