@@ -54,7 +54,21 @@ def test_the_local_pool_spawns_every_worker_when_it_starts():
         assert len(processes) == 2
     finally:
         ex.close()
-    assert all(not p.is_alive() for p in processes)
+    assert all(_ended(p) for p in processes)
+
+
+def _ended(p) -> bool:
+    """Whether worker process ``p`` has exited. Not ``p.is_alive()``: the pool's manager thread
+    reaps its workers too, and when it wins the ``waitpid`` race ``is_alive()`` here reads
+    ECHILD as "running" for an instant (seen: a gone process, exit code -15, reported alive).
+    So: an exit code, or no such process, or a zombie waiting to be reaped."""
+    if p.exitcode is not None:
+        return True
+    try:
+        with open(f"/proc/{p.pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] == "Z"
+    except FileNotFoundError:
+        return True
 
 
 def _stored(config: SimConfig, seed: int, experiment: str) -> NewRun:

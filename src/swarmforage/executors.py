@@ -233,6 +233,9 @@ class LocalExecutor(Executor):
                 p.terminate()
         for p in processes:
             p.join(timeout=5)
+            if p.is_alive():  # still starting on a loaded machine, or deaf to SIGTERM: SIGKILL ends it
+                p.kill()
+                p.join(timeout=5)
         for k, v in self._saved_env.items():
             if v is None:
                 os.environ.pop(k, None)
