@@ -215,3 +215,23 @@ def test_profile_applies_to_study_experiments_only(swept, capsys):
     d = swept["dir"]
     assert main(["table", str(d / "sweep.toml"), "--store", str(d / "ref.sqlite"), "--profile", "original"]) == 2
     assert "--profile" in capsys.readouterr().err
+
+
+def test_table_picks_one_profile_of_a_ledger_that_holds_both(tmp_path, capsys):
+    # docs/reproduction.md runs both profiles into one ledger. `--profile paper` (the default's
+    # value) used to count as no selection, so the table mixed the two profiles' runs of the same
+    # labels and refused ("several configurations"). Scalability's labels (world, algorithm,
+    # n_robots) do not name the profile; one world, RW, one repetition keeps it small.
+    store = str(tmp_path / "both.sqlite")
+    for prof in ("paper", "original"):
+        assert main(["experiment", "scalability", "--reps", "1", "--worlds", "One50m", "--algorithms", "rw",
+                     "--profile", prof, "--store", store]) == 0
+    capsys.readouterr()
+    tables = {}
+    for prof in ("paper", "original"):
+        assert main(["table", "scalability", "--profile", prof, "--store", store, "--json"]) == 0
+        tables[prof] = capsys.readouterr().out
+    assert tables["paper"] != tables["original"]  # each its own profile's runs
+    assert main(["table", "scalability", "--store", store]) == 2  # no selection: both profiles, refused in one line
+    err = capsys.readouterr().err
+    assert "several configurations" in err and len(err.strip().splitlines()) == 1

@@ -30,7 +30,9 @@ def _grid_options(p: argparse.ArgumentParser, selection: bool = False) -> None:
                    help=f"{what}comma-separated algorithm labels: rw, n0q1, n100q40, alns, nXqY (default: the experiment's)")
     p.add_argument("--quick", action="store_true", help=f"{what}the quick variant (fewer reps, coarser grid, shorter time limit)")
     p.add_argument("--max-time", type=float, default=None, metavar="S", help=f"{what}simulated seconds before a run is censored")
-    p.add_argument("--profile", default="paper", choices=("paper", "original"),
+    # default None, read as paper: so that table/plot can tell "--profile paper" (select the paper
+    # runs of a ledger that holds both profiles) from no selection at all
+    p.add_argument("--profile", default=None, choices=("paper", "original"),
                    help=f"{what}the switches runs start from: paper (the study's text, default) or original (its code)")
 
 
@@ -52,18 +54,18 @@ def _options(args: argparse.Namespace):
     from ..experiments.base import GridOptions
     from ..experiments.registry import names
 
-    if args.profile != "paper" and getattr(args, "name", None) not in names():
+    if args.profile not in (None, "paper") and getattr(args, "name", None) not in names():
         raise ConfigError("--profile", args.profile, "applies to the study's experiments; a user experiment sets "
                                                      "profile in its TOML's [base]")
 
     return GridOptions(reps=args.reps, worlds=_split(args.worlds), algorithms=_split(args.algorithms),
-                       quick=args.quick, max_time=args.max_time, profile=args.profile)
+                       quick=args.quick, max_time=args.max_time, profile=args.profile or "paper")
 
 
 def _selection(args: argparse.Namespace):
     """Grid options for table/plot, or ``None`` (all stored runs) when none was given."""
     given = (any(getattr(args, k) is not None for k in ("reps", "worlds", "algorithms", "max_time")) or args.quick
-             or args.profile != "paper")
+             or args.profile is not None)
     return _options(args) if given else None
 
 
