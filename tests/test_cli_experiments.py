@@ -189,6 +189,11 @@ def test_reproduce_writes_figures_tables_and_a_report(tmp_path):
     assert "| vision1d-rises: The share of forward moves rises with P_s at 1 and 4 Hz |" in report
     assert any(v in report for v in ("**agrees**", "**differs**"))
     assert "## What reproduces and what does not" in report
+    # a report of one experiment says which experiments' claims it leaves out, with their counts
+    from swarmforage.experiments.claims import claims_of
+
+    left_out = next(line for line in report.splitlines() if "not in this report under paper" in line)
+    assert f"gains ({len(claims_of('gains'))} claims)" in left_out and "vision-1d" not in left_out
     # how long it took: this run's row, and the recorded full-study timings shipped with the package
     import re
 

@@ -158,11 +158,22 @@ def _summary(outcomes: list[ExperimentOutcome], profiles: Sequence[str]) -> list
         lines.append(f"- **{p}** profile, {len(results)} claims: {counts['agrees']} agree, {counts['differs']} differ, "
                      f"{counts['undecided']} undecided (the 95 % CI cannot tell), {counts['not measured']} not measured, "
                      f"{counts['not testable']} not testable here" + (f"; differ: {', '.join(differ)}" if differ else ""))
+        left_out = _left_out(outcomes, p)
+        if left_out:
+            lines.append(f"  - not in this report under {p}: " + ", ".join(f"{n} ({k} claims)" for n, k in left_out)
+                         + " — run them into the same ledger and rerun `reproduce` to add their verdicts")
     lines += ["", "Verdicts: *agrees* / *differs* — our 95 % CI (with the rule's stated margin) supports / contradicts the "
                   "study's statement; *undecided* — the CI holds both (more repetitions would decide); *not measured* — "
                   "the runs lack a world, size or grid the statement needs, or censored runs leave it open; *not "
                   "testable* — the statement has no quantity these runs record (the rule says why)."]
     return lines + [""]
+
+
+def _left_out(outcomes: list[ExperimentOutcome], profile: str) -> list[tuple[str, int]]:
+    """The registered experiments with claims that this report did not run under ``profile``, with their
+    claim counts (a report of some experiments must not read as a report of the study)."""
+    covered = {o.experiment.name for o in outcomes if o.profile == profile}
+    return [(n, len(claims_of(n))) for n in names() if claims_of(n) and n not in covered]
 
 
 #: The full-study timings that ``benchmarks/bench_study_time.py --record`` measured (shipped with the package).

@@ -1,0 +1,66 @@
+"""The README's verdict counts are the full-size report's (issue 25: they were the quick report's).
+
+docs/reproduction.md holds the summary and the claims of the generated full-size report
+(``docs/report/report.md``) between two markers; the README's table of verdict counts must
+equal that summary, profile by profile, and name the experiments the report leaves out.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+DOC = ROOT / "docs" / "reproduction.md"
+REPORT = ROOT / "docs" / "report" / "report.md"
+README = ROOT / "README.md"
+BEGIN, END = "<!-- full-size report: begin -->", "<!-- full-size report: end -->"
+_SUMMARY = re.compile(r"^- \*\*(\w+)\*\* profile, (\d+) claims: (\d+) agree, (\d+) differ, (\d+) undecided .*?, "
+                      r"(\d+) not measured, (\d+) not testable here", re.M)
+_ROW = re.compile(r"^\| (paper|original) \| (\d+) \| (\d+) \| (\d+) \| (\d+) \| (\d+) \| (\d+) \|$", re.M)
+_LEFT_OUT = re.compile(r"^  - not in this report under (\w+): (.*?) —", re.M)
+
+
+def summary_counts(markdown: str) -> dict[str, tuple[int, ...]]:
+    """profile -> (claims, agree, differ, undecided, not measured, not testable) of a report's summary."""
+    return {m.group(1): tuple(int(g) for g in m.groups()[1:]) for m in _SUMMARY.finditer(markdown)}
+
+
+def embedded_report(doc: str) -> str:
+    assert doc.count(BEGIN) == 1 and doc.count(END) == 1, "docs/reproduction.md must hold the report once"
+    return doc.split(BEGIN, 1)[1].split(END, 1)[0]
+
+
+def readme_counts(readme: str) -> dict[str, tuple[int, ...]]:
+    section = readme.split("**What the full-size report says**", 1)[1].split("\n\n|", 1)[1].split("\n\n", 1)[0]
+    return {m.group(1): tuple(int(g) for g in m.groups()[1:]) for m in _ROW.finditer("|" + section)}
+
+
+def test_the_summary_parser_reads_the_report_format():
+    line = ("- **paper** profile, 38 claims: 19 agree, 12 differ, 4 undecided (the 95 % CI cannot tell), "
+            "0 not measured, 3 not testable here; differ: a, b")
+    assert summary_counts(line) == {"paper": (38, 19, 12, 4, 0, 3)}
+    assert summary_counts(line.replace("38 claims", "38 claim")) == {}
+
+
+def test_docs_hold_the_generated_full_size_report_and_its_summary():
+    report, doc = REPORT.read_text(), DOC.read_text()
+    assert "- mode: **full**" in report, "docs/report/report.md must be a full-size report"
+    embedded = embedded_report(doc)
+    counts = summary_counts(report)
+    assert set(counts) == {"paper", "original"}
+    assert summary_counts(embedded) == counts
+    assert dict(_LEFT_OUT.findall(embedded)) == dict(_LEFT_OUT.findall(report))
+    for profile, (claims, *verdicts) in counts.items():
+        assert sum(verdicts) == claims, profile
+
+
+def test_the_readme_verdict_counts_are_the_full_size_reports():
+    report, readme = REPORT.read_text(), README.read_text()
+    counts = summary_counts(report)
+    assert readme_counts(readme) == counts
+    assert "quick report says" not in readme
+    section = readme.split("**What the full-size report says**", 1)[1].split("\n\n|", 1)[0]
+    for profile, left in _LEFT_OUT.findall(report):
+        for name in re.findall(r"([\w-]+) \(\d+ claims\)", left):
+            assert name in section, f"the README must say the report leaves out {name} ({profile})"
