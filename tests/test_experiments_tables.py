@@ -161,6 +161,22 @@ def test_scalability_efficiency_and_relative_efficiency():
     assert rows[(9,)]["E_r_low"] == pytest.approx(rows[(9,)]["E_r"] * math.exp(-1.959964 * rel), rel=1e-5)
 
 
+def test_scalability_read_at_a_fixed_time_limit_censors_the_later_picks():
+    """``limit``: a tp-th pick after it is censored at it (the single robot's 1100 s run enters at 1000 s)."""
+    runs = [stored({"world": "One50m", "algorithm": "rw", "n_robots": 1}, t, rep, result=_picks(t))
+            for rep, t in enumerate([900.0, 1100.0])]
+    runs += [stored({"world": "One50m", "algorithm": "rw", "n_robots": 4}, 300.0, rep, result=_picks(300.0))
+             for rep in range(2)]
+    scal = registry.get("scalability")
+    free = rows_by(scal.table(runs), "efficiency", "n_robots")
+    cut = rows_by(scal.table(runs, limit=1000.0), "efficiency", "n_robots")
+    assert (free[(1,)]["censored"], free[(1,)]["mean_t_tp"]) == (0, 1000.0)
+    assert (cut[(1,)]["censored"], cut[(1,)]["mean_t_tp"]) == (1, 950.0)
+    assert cut[(4,)]["E_r"] == pytest.approx(950.0 / (4 * 300.0)) and cut[(4,)]["E_r_bound"] == ">="
+    assert free[(4,)]["E_r"] == pytest.approx(1000.0 / (4 * 300.0)) and free[(4,)]["E_r_bound"] is None
+    assert rows_by(scal.table(runs, limit=5000.0), "efficiency", "n_robots") == free
+
+
 def test_vision_foraging_is_normalised_by_rw_perfect_vision_at_40_hz():
     def lab(a, rate, s2s, u2s):
         return {"world": "One50m", "algorithm": a, "rate_hz": rate, "p_s2s": s2s, "p_u2s": u2s}

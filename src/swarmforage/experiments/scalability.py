@@ -79,7 +79,10 @@ def _efficiency(n: int, mean: float, low: float, high: float) -> tuple[float, fl
     return e(mean), (e(high) if math.isfinite(high) else math.nan), (e(low) if math.isfinite(low) else math.nan)
 
 
-def table(runs) -> Table:
+def table(runs, limit: float | None = None) -> Table:
+    """The Fig. 8 table (module docstring). ``limit`` (s), when given, reads every run as if it had
+    been stopped at that time: a run whose tp-th pick comes later is censored at ``limit`` — how a
+    fixed time limit for every swarm size (the study's 36,000 s) would give E_1 and every E_r."""
     groups = group_runs(runs, KEYS)
     check_one_config(groups, "scalability")
     rows = []
@@ -88,7 +91,10 @@ def table(runs) -> Table:
         times, cens = [], []
         for r in rs:
             t = pick_time(result_of(r))
-            times.append(t if t is not None else r.t_end)
+            end = r.t_end
+            if limit is not None and (t is None or t > limit):
+                t, end = None, (limit if end is None else min(end, limit))
+            times.append(t if t is not None else end)
             cens.append(t is None)
         s = summarise_times(times, cens)
         summaries[(labels["world"], labels["algorithm"], labels["n_robots"])] = s
