@@ -350,3 +350,30 @@ def test_each_rule_agrees_with_the_study_and_differs_on_a_contradiction(claim):
 
 def test_every_mutation_names_a_claim():
     assert set(MUTATIONS) <= {c.key for c in CLAIMS}
+
+
+def test_gains_best_compares_with_every_combination_at_the_family_wise_level():
+    """One combination made faster than A4m100d-R1m10d by the factor d in every world.
+
+    Each cell: 3 runs with relative sd 0.5 %, so a ratio of two cells has se_ln = √2 · 0.005/√3 =
+    0.00408 and the geometric mean over the ten worlds se_ln = 0.00408/√10 = 0.00129. ln 1.005 =
+    0.00499 = 3.9 se: beyond the single 95 % bound (1.96 se) but inside the family-wise one
+    (z = 4.03 for 899 comparisons), so comparing with that one combination alone — the old rule,
+    against our first — would call a gap this small a contradiction; ln 1.02 = 15 se is beyond both.
+    """
+    from swarmforage.experiments.claim_rules import Z, above, family_z, index, log_mean, ratio, rows_of
+
+    assert family_z(1) == pytest.approx(Z) and family_z(899) == pytest.approx(4.0307, abs=1e-4)
+
+    best, rival = "A4m100d-R1m10d", "A4m100d-R1m50d"
+    base = gains_log_times()
+
+    def verdicts(d: float) -> tuple[str, str]:
+        lt = {**base, **{(w, rival): base[(w, best)] - math.log(d) for w in W10}}
+        tab = gains_table(lt)
+        idx = index([r for r in rows_of(tab, "per_world") if r["algorithm"] == "n100q40"], "world", "gains")
+        single = above(log_mean([ratio(idx[(w, best)], idx[(w, rival)]) for w in W10]), 1.0)
+        return single, {c.claim.key: c.finding for c in check_claims("gains", tab)}["gains-best"].verdict
+
+    assert verdicts(1.005) == ("agrees", "agrees")  # significantly slower than the rival alone, not family-wise
+    assert verdicts(1.02) == ("agrees", "differs")

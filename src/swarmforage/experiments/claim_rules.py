@@ -38,11 +38,11 @@ from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 
-from .stats import ratio_ci
+from .stats import CONFIDENCE, ratio_ci
 from .tables import Table, ratio_bound, row_summary
 
 __all__ = ["VERDICTS", "Z", "Finding", "Estimate", "unmeasured", "rows_of", "index", "ratio", "quotient",
-           "lin_quotient", "one_minus", "log_mean", "mean_of", "spearman_ci", "inside", "above", "below", "within",
+           "lin_quotient", "one_minus", "log_mean", "family_z", "widened", "mean_of", "spearman_ci", "inside", "above", "below", "within",
            "every", "covering", "fmt", "join", "study_p_s"]
 
 #: The five verdicts.
@@ -174,6 +174,22 @@ def log_mean(items: Sequence[Estimate]) -> Estimate:
     m = float(np.mean([math.log(e.value) for e in items]))
     s = math.sqrt(sum(_se_log(e) ** 2 for e in items)) / len(items)
     return Estimate(math.exp(m), math.exp(m - Z * s), math.exp(m + Z * s), _bounds(*(e.bound for e in items)))
+
+
+def family_z(comparisons: int) -> float:
+    """The normal quantile that makes ``comparisons`` one-sided 2.5 % tests family-wise (Bonferroni):
+    ``z = Φ⁻¹(1 − 0.025 / m)`` — 1.96 for m = 1, 4.03 for m = 899."""
+    from statistics import NormalDist
+
+    return NormalDist().inv_cdf(1.0 - (1.0 - CONFIDENCE) / 2 / max(1, comparisons))
+
+
+def widened(e: Estimate, z: float) -> Estimate:
+    """``e`` (a positive estimate with a 95 % CI on the log scale) with its CI at quantile ``z``: ``v·exp(±z·se_ln)``."""
+    s = _se_log(e)
+    if not (e.value > 0 and math.isfinite(s)):
+        return Estimate(e.value, math.nan, math.nan, e.bound)
+    return Estimate(e.value, e.value * math.exp(-z * s), e.value * math.exp(z * s), e.bound)
 
 
 def mean_of(items: Sequence[Estimate]) -> Estimate:

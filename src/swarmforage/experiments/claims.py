@@ -35,9 +35,9 @@ import numpy as np
 
 from ..worlds import WORLDS as _WORLD_SPECS
 from .algorithms import BEST_GAINS, display_name
-from .claim_rules import (VERDICTS, Estimate, Finding, above, below, covering, every, fmt, index, inside, join,
-                          lin_quotient, log_mean, mean_of, one_minus, quotient, ratio, rows_of, spearman_ci,
-                          study_p_s, unmeasured, within)
+from .claim_rules import (VERDICTS, Estimate, Finding, above, below, covering, every, family_z, fmt, index, inside,
+                          join, lin_quotient, log_mean, mean_of, one_minus, quotient, ratio, rows_of, spearman_ci,
+                          study_p_s, unmeasured, widened, within)
 from .stats import mean_ci, wilson
 from .tables import Table
 
@@ -304,6 +304,10 @@ def _not_worse(e: Estimate) -> str:
 
 
 def _gains_best(tab: Table) -> Finding:
+    """A4m100d-R1m10d "ranks first": contradicted when some combination is significantly faster than it (the
+    geometric mean over worlds of t/t_j has its CI above 1) at the family-wise level over all m − 1 others
+    (:func:`.claim_rules.family_z`). Testing against our own first only would be biased against it: our first
+    is the fastest of m noisy means, so its mean is optimistic (the winner's curse)."""
     ranking = rows_of(tab, "ranking_n100q40")
     place = next((r for r in ranking if r["gains"] == BEST_GAINS), None)
     if place is None:
@@ -312,15 +316,22 @@ def _gains_best(tab: Table) -> Finding:
     rows = _gains_rows(tab)
     idx = index(rows, "world", "gains")
     worlds = sorted({r["world"] for r in rows})
-    e = log_mean([x for w in worlds if (x := ratio(idx.get((w, BEST_GAINS)), idx.get((w, first))))])
-    verdict = "agrees" if first == BEST_GAINS else _not_worse(e)
+    others = [r["gains"] for r in ranking if r["gains"] != BEST_GAINS]
+    z = family_z(len(others))
+    against = {g: widened(log_mean([x for w in worlds if (x := ratio(idx.get((w, BEST_GAINS)), idx.get((w, g))))]), z)
+               for g in others}
+    closest = max(against, key=lambda g: (math.isfinite(against[g].valid[0]), against[g].valid[0]), default=None)
+    verdict = "agrees" if first == BEST_GAINS else every(_not_worse(e) for e in against.values())
     subset = _subset_note(len(ranking))
     if subset and verdict != "differs":
         verdict, subset = "not measured", subset + f" (in it: {verdict})"
     verdict, cover = covering(verdict, worlds, WORLDS, each=True)
-    return Finding(verdict, f"rank {place['rank']} of {len(ranking)}" +
-                   ("" if first == BEST_GAINS else f"; t / t({first}) {fmt(e)} over worlds"),
-                   join(cover, subset, "" if first == BEST_GAINS else f"our first: {first}"))
+    ours = f"rank {place['rank']} of {len(ranking)}"
+    if first != BEST_GAINS and closest is not None:
+        ours += f"; t / t({closest}) {fmt(against[closest])} over worlds (family-wise CI, z = {z:.2f})"
+    return Finding(verdict, ours, join(cover, subset, "" if first == BEST_GAINS else f"our first: {first}; the CI "
+                                       f"of each of the {len(others)} comparisons is at z = {z:.2f} (Bonferroni), "
+                                       "shown for the combination closest to being significantly faster"))
 
 
 def _rho_check(worlds: Callable[[str], bool], signs: dict[int, int], comm: str = "n100q40") -> Callable[[Table], Finding]:
@@ -913,9 +924,9 @@ CLAIMS: tuple[StudyClaim, ...] = (
     StudyClaim("gains-best", "gains",
                "Summing per-world ranks of the N100-Q40 mean t_90 over the ten worlds, A4m100d-R1m10d ranks first of "
                "the 900 gain combinations", "rank 1 of 900",
-               "agrees if A4m100d-R1m10d ranks first or is not significantly slower than our first (geometric mean over "
-               "worlds of t/t_first, CI holds 1); differs if significantly slower; on a smaller grid only a "
-               "contradiction counts", _gains_best),
+               "agrees if A4m100d-R1m10d ranks first or no combination is significantly faster than it at the "
+               "family-wise 95 % level (geometric mean over worlds of t/t_j; Bonferroni over the other m − 1, z = 4.03 "
+               "for m = 900); differs if one is; on a smaller grid only a contradiction counts", _gains_best),
     StudyClaim("gains-clustered", "gains",
                "In clustered worlds larger attraction gains and smaller repulsion gains do better",
                "qualitative (Fig. 5a/5b)",
