@@ -377,3 +377,21 @@ def test_gains_best_compares_with_every_combination_at_the_family_wise_level():
 
     assert verdicts(1.005) == ("agrees", "agrees")  # significantly slower than the rival alone, not family-wise
     assert verdicts(1.02) == ("agrees", "differs")
+
+
+def test_gains_uniform_best_compares_with_every_combination_at_the_family_wise_level():
+    """As above, in Uniform100m alone: one cell ratio has se_ln = 0.00408, so ln 1.012 = 0.0119 = 2.9 se
+    is significant alone but not family-wise (4.03 se); ln 1.03 = 7.2 se is both."""
+    from swarmforage.experiments.claim_rules import above, index, ratio, rows_of
+
+    best, rival, world = "A1m10d-R1m100d", "A1m10d-R1m1000d", "Uniform100m"
+    base = gains_log_times()
+
+    def verdicts(d: float) -> tuple[str, str]:
+        tab = gains_table({**base, (world, rival): base[(world, best)] - math.log(d)})
+        idx = index([r for r in rows_of(tab, "per_world") if r["algorithm"] == "n100q40"], "world", "gains")
+        single = above(ratio(idx[(world, best)], idx[(world, rival)]), 1.0)
+        return single, {c.claim.key: c.finding for c in check_claims("gains", tab)}["gains-uniform-best"].verdict
+
+    assert verdicts(1.012) == ("agrees", "agrees")
+    assert verdicts(1.03) == ("agrees", "differs")

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable, Sequence
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -303,11 +303,27 @@ def _not_worse(e: Estimate) -> str:
     return {"agrees": "differs", "differs": "agrees", "undecided": "agrees"}.get(v, v)
 
 
+def _none_faster(against: Mapping[str, Estimate | None]) -> tuple[str, str | None, Estimate, float]:
+    """Claim "x is the best of these": each entry is t_x / t_j for another candidate j. Contradicted when some
+    j is significantly faster (the CI above 1) at the family-wise level over all of them
+    (:func:`.claim_rules.family_z`, Bonferroni). Testing only against our own fastest would be biased
+    against x: our fastest is the minimum of many noisy means, so its mean is optimistic (the winner's
+    curse). Returns the verdict, the j closest to contradicting it, its widened estimate and z."""
+    z = family_z(len(against))
+    wide = {j: widened(e, z) for j, e in against.items() if e is not None and e.finite}
+    if not wide:
+        return "not measured", None, Estimate(math.nan), z
+    closest = max(wide, key=lambda j: (math.isfinite(wide[j].valid[0]), wide[j].valid[0]))
+    return every(_not_worse(e) for e in wide.values()), closest, wide[closest], z
+
+
+def _family_note(count: int, z: float) -> str:
+    return (f"the CI of each of the {count} comparisons is at z = {z:.2f} (Bonferroni), shown for the combination "
+            "closest to being significantly faster")
+
+
 def _gains_best(tab: Table) -> Finding:
-    """A4m100d-R1m10d "ranks first": contradicted when some combination is significantly faster than it (the
-    geometric mean over worlds of t/t_j has its CI above 1) at the family-wise level over all m − 1 others
-    (:func:`.claim_rules.family_z`). Testing against our own first only would be biased against it: our first
-    is the fastest of m noisy means, so its mean is optimistic (the winner's curse)."""
+    """A4m100d-R1m10d ranks first (over the worlds, by geometric mean of t/t_j): :func:`_none_faster`."""
     ranking = rows_of(tab, "ranking_n100q40")
     place = next((r for r in ranking if r["gains"] == BEST_GAINS), None)
     if place is None:
@@ -316,22 +332,20 @@ def _gains_best(tab: Table) -> Finding:
     rows = _gains_rows(tab)
     idx = index(rows, "world", "gains")
     worlds = sorted({r["world"] for r in rows})
-    others = [r["gains"] for r in ranking if r["gains"] != BEST_GAINS]
-    z = family_z(len(others))
-    against = {g: widened(log_mean([x for w in worlds if (x := ratio(idx.get((w, BEST_GAINS)), idx.get((w, g))))]), z)
-               for g in others}
-    closest = max(against, key=lambda g: (math.isfinite(against[g].valid[0]), against[g].valid[0]), default=None)
-    verdict = "agrees" if first == BEST_GAINS else every(_not_worse(e) for e in against.values())
+    against = {r["gains"]: log_mean([x for w in worlds if (x := ratio(idx.get((w, BEST_GAINS)), idx.get((w, r["gains"]))))])
+               for r in ranking if r["gains"] != BEST_GAINS}
+    verdict, closest, e, z = _none_faster(against)
+    if first == BEST_GAINS:
+        verdict = "agrees"
     subset = _subset_note(len(ranking))
     if subset and verdict != "differs":
         verdict, subset = "not measured", subset + f" (in it: {verdict})"
     verdict, cover = covering(verdict, worlds, WORLDS, each=True)
     ours = f"rank {place['rank']} of {len(ranking)}"
     if first != BEST_GAINS and closest is not None:
-        ours += f"; t / t({closest}) {fmt(against[closest])} over worlds (family-wise CI, z = {z:.2f})"
-    return Finding(verdict, ours, join(cover, subset, "" if first == BEST_GAINS else f"our first: {first}; the CI "
-                                       f"of each of the {len(others)} comparisons is at z = {z:.2f} (Bonferroni), "
-                                       "shown for the combination closest to being significantly faster"))
+        ours += f"; t / t({closest}) {fmt(e)} over worlds (family-wise CI)"
+    return Finding(verdict, ours, join(cover, subset, "" if first == BEST_GAINS else
+                                       f"our first: {first}; " + _family_note(len(against), z)))
 
 
 def _rho_check(worlds: Callable[[str], bool], signs: dict[int, int], comm: str = "n100q40") -> Callable[[Table], Finding]:
@@ -372,18 +386,23 @@ def _am4(tab: Table) -> Finding:
 
 
 def _uniform_best(tab: Table) -> Finding:
+    """A1m10d-R1m100d is the best in Uniform100m: :func:`_none_faster` over the other combinations there."""
     rows = _gains_rows(tab, world="Uniform100m")
     mine = next((r for r in rows if r["gains"] == "A1m10d-R1m100d"), None)
     if mine is None:
         return unmeasured("no N100-Q40 run of A1m10d-R1m100d in Uniform100m (the --quick grid has r_d in {1, 10})")
     best = min(rows, key=lambda r: r["mean_t90"])
-    e = ratio(mine, best)
-    verdict = "agrees" if best is mine else _not_worse(e) if e else "not measured"
+    against = {r["gains"]: ratio(mine, r) for r in rows if r is not mine}
+    verdict, closest, e, z = _none_faster(against)
+    if best is mine:
+        verdict = "agrees"
     subset = _subset_note(len(rows))
     if subset and verdict != "differs":
         verdict, subset = "not measured", subset + f" (in it: {verdict})"
-    return Finding(verdict, f"t(A1m10d-R1m100d) / t({best['gains']}) {fmt(e) if e else '-'}",
-                   join(subset, "N100-Q40, the comm the study ranks by"))
+    ours = "our fastest" if best is mine else f"t(A1m10d-R1m100d) / t({closest}) {fmt(e)} (family-wise CI)"
+    return Finding(verdict, ours, join(subset, "N100-Q40, the comm the study ranks by",
+                                       "" if best is mine else f"our fastest: {best['gains']}; " +
+                                       _family_note(len(against), z)))
 
 
 def _main_effects(rows: list[dict]) -> dict[int, Estimate]:
@@ -939,8 +958,9 @@ CLAIMS: tuple[StudyClaim, ...] = (
     StudyClaim("gains-uniform-best", "gains",
                "In less clustered worlds (e.g. Uniform100m) the best combination was A1m10d-R1m100d",
                "A1m10d-R1m100d best in Uniform100m",
-               "agrees if, for N100-Q40 in Uniform100m, A1m10d-R1m100d is our fastest or not significantly slower than "
-               "it (ratio CI holds 1); on a smaller grid only a contradiction counts", _uniform_best),
+               "agrees if, for N100-Q40 in Uniform100m, A1m10d-R1m100d is our fastest or no combination is "
+               "significantly faster than it at the family-wise 95 % level (ratio CIs; Bonferroni over the other "
+               "899, z = 4.03); on a smaller grid only a contradiction counts", _uniform_best),
     StudyClaim("gains-uniform-rd", "gains", "In less clustered worlds only r_d played a major role",
                "qualitative (Fig. 5b)",
                "agrees if r_d's main effect (range over its levels of the mean ln t_90, N100-Q40, Uniform worlds) exceeds "
