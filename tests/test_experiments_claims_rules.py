@@ -395,3 +395,21 @@ def test_gains_uniform_best_compares_with_every_combination_at_the_family_wise_l
 
     assert verdicts(1.012) == ("agrees", "agrees")
     assert verdicts(1.03) == ("agrees", "differs")
+
+
+def test_best_of_agrees_per_comparison_and_differs_only_family_wise():
+    """``best_of`` on estimates t_j/t_x with se_ln = 0.01 (CI x·exp(±1.96·0.01)): among 36 candidates
+    family_z = 3.20, so a rival at 0.975 (ln = −0.0253 = 2.5 se) is significant alone, not family-wise."""
+    from swarmforage.experiments.claim_rules import Z, Estimate, best_of
+
+    def e(v: float, bound: str | None = None) -> Estimate:
+        return Estimate(v, v * math.exp(-Z * 0.01), v * math.exp(Z * 0.01), bound)
+
+    slower = [e(1.10)] * 35
+    assert best_of(slower + [e(1.05)]) == "agrees"
+    assert best_of(slower + [e(1.005)]) == "undecided"
+    assert best_of(slower + [e(0.975)]) == "undecided"  # below 1 alone (2.5 se), not at z = 3.20
+    assert best_of(slower + [e(0.95)]) == "differs"  # 5.1 se
+    assert best_of([e(0.975)]) == "differs"  # one candidate: the 95 % bound itself
+    assert best_of(slower + [e(1.005, "?")]) == "not measured"  # censoring leaves it open
+    assert best_of([]) == "not measured"

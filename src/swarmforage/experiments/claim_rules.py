@@ -42,7 +42,7 @@ from .stats import CONFIDENCE, ratio_ci
 from .tables import Table, ratio_bound, row_summary
 
 __all__ = ["VERDICTS", "Z", "Finding", "Estimate", "unmeasured", "rows_of", "index", "ratio", "quotient",
-           "lin_quotient", "one_minus", "log_mean", "family_z", "widened", "mean_of", "spearman_ci", "inside", "above", "below", "within",
+           "lin_quotient", "one_minus", "log_mean", "family_z", "widened", "best_of", "mean_of", "spearman_ci", "inside", "above", "below", "within",
            "every", "covering", "fmt", "join", "study_p_s"]
 
 #: The five verdicts.
@@ -286,6 +286,27 @@ def every(verdicts: Iterable[str]) -> str:
     if all(v == "agrees" for v in vs):
         return "agrees"
     return "undecided" if "undecided" in vs else "not measured"
+
+
+def best_of(others_over_x: Sequence[Estimate]) -> str:
+    """Claim: x is the best (fastest) of the candidates, each ``e`` = t_j / t_x for another candidate j.
+
+    ``agrees`` when every CI lies above 1, each at 95 % (all must hold: an intersection–union test
+    needs no correction); ``differs`` when some j is significantly faster than x at the family-wise
+    95 % level (its CI, widened to :func:`family_z` of the number of candidates, lies below 1 — one
+    significant result among many happens by chance, and the fastest other is the minimum of noisy
+    means); otherwise ``undecided`` (``not measured`` where censoring leaves it open).
+    """
+    es = list(others_over_x)
+    if not es:
+        return "not measured"
+    single = every(above(e, 1.0) for e in es)
+    if single == "agrees":
+        return "agrees"
+    z = family_z(len(es))
+    if any(below(widened(e, z), 1.0) == "agrees" for e in es):
+        return "differs"
+    return "undecided" if single == "differs" else single
 
 
 def covering(verdict: str, measured: Iterable[str], named: Sequence[str], each: bool = True) -> tuple[str, str]:

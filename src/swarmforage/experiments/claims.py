@@ -35,7 +35,7 @@ import numpy as np
 
 from ..worlds import WORLDS as _WORLD_SPECS
 from .algorithms import BEST_GAINS, display_name
-from .claim_rules import (VERDICTS, Estimate, Finding, above, below, covering, every, family_z, fmt, index, inside,
+from .claim_rules import (VERDICTS, Estimate, Finding, above, below, best_of, covering, every, family_z, fmt, index, inside,
                           join, lin_quotient, log_mean, mean_of, one_minus, quotient, ratio, rows_of, spearman_ci,
                           study_p_s, unmeasured, widened, within)
 from .stats import mean_ci, wilson
@@ -147,8 +147,8 @@ def _weakest_50m(algorithm: str, alternative: str) -> Callable[[Table], Finding]
         u = got.get("Uniform50m")
         if u is None:
             return None
-        vs = [inside(0.67, u, ROUNDING)] + [above(quotient(u, e), 1.0) for w, e in got.items() if w != "Uniform50m"]
-        verdict, cover = covering(every(vs), got, WORLDS_50)
+        order = best_of([quotient(u, e) for w, e in got.items() if w != "Uniform50m"])
+        verdict, cover = covering(every([inside(0.67, u, ROUNDING), order]), got, WORLDS_50)
         weakest = max(got, key=lambda w: got[w].value)
         return verdict, f"{display_name(a)}: Uniform50m {fmt(u)}, weakest {weakest}", cover
 
@@ -234,8 +234,11 @@ def _range(algorithm: str, low: float, high: float, tolerance: float = ROUNDING)
 
 
 def _one_strongest(tab: Table) -> Finding:
-    """For each RepAtt setting and world size, t/RW in the One world below every other world of that size."""
-    vs, texts, seen = [], [], set()
+    """For each RepAtt setting and world size, t/RW in the One world below every other world of that size
+    (:func:`.claim_rules.best_of` over all those comparisons)."""
+    others_over_one: list[Estimate] = []
+    texts: list[str] = []
+    seen: set[str] = set()
     for a in REPATT:
         got = _by_world(tab, a)
         seen |= set(got)
@@ -243,11 +246,11 @@ def _one_strongest(tab: Table) -> Finding:
             one = size[0]
             if one not in got:
                 continue
-            vs += [below(quotient(got[one], got[w]), 1.0) for w in size[1:] if w in got]
+            others_over_one += [quotient(got[w], got[one]) for w in size[1:] if w in got]
             texts.append(f"{display_name(a)} {one} {got[one].value:.2f}")
     if not texts:
         return unmeasured("no One world with RW and RepAtt")
-    verdict, cover = covering(every(vs), seen, WORLDS)
+    verdict, cover = covering(best_of(others_over_one), seen, WORLDS)
     return Finding(verdict, "; ".join(texts), cover)
 
 
@@ -259,14 +262,19 @@ def _q(tab: Table, a: str, b: str) -> tuple[Estimate, list[str]]:
     return log_mean([e for w in worlds if (e := ratio(idx[(w, a)], idx[(w, b)]))]), worlds
 
 
-def _queue(pairs: Sequence[tuple[str, str]], decide: Callable[[Estimate], str], label: str) -> Callable[[Table], Finding]:
+def _queue(pairs: Sequence[tuple[str, str]], decide: Callable[[Estimate], str], label: str,
+           combine: Callable[[list[Estimate]], str] | None = None) -> Callable[[Table], Finding]:
+    """The ratios ``t(a)/t(b)`` of ``pairs``; each decided by ``decide`` and all must agree, or all decided at
+    once by ``combine`` (a "best of" claim: :func:`.claim_rules.best_of`)."""
     def check(tab: Table) -> Finding:
         got = [(a, b, *_q(tab, a, b)) for a, b in pairs]
         got = [g for g in got if g[3]]
         if not got:
             return unmeasured()
         worlds = set.intersection(*(set(g[3]) for g in got))
-        verdict, cover = covering(every(decide(g[2]) for g in got), worlds, WORLDS, each=False)
+        estimates = [g[2] for g in got]
+        combined = combine(estimates) if combine else every(decide(e) for e in estimates)
+        verdict, cover = covering(combined, worlds, WORLDS, each=False)
         return Finding(verdict, f"{label}: " + ", ".join(f"{display_name(a)}/{display_name(b)} {fmt(e)}"
                                                          for a, b, e, _ in got),
                        join(cover, "geometric mean over worlds of per-world ratios (delta-method CI)"))
@@ -511,13 +519,15 @@ def _variability(tab: Table) -> Finding:
                         if "differs" in vs.values() else ""))
 
 
-def _var_order(subject: str, decide: Callable[[Estimate], str]) -> Callable[[Table], Finding]:
+def _var_order(subject: str, largest: bool) -> Callable[[Table], Finding]:
+    """``subject`` has the largest (or smallest) variability of the algorithms: :func:`.claim_rules.best_of`."""
     def check(tab: Table) -> Finding:
         v, worlds = _var(tab)
         if subject not in v or len(v) < 2:
             return unmeasured(f"needs {display_name(subject)} and another algorithm")
         es = {a: quotient(v[subject], e) for a, e in v.items() if a != subject}
-        verdict, cover = covering(every(decide(e) for e in es.values()), worlds, WORLDS, each=False)
+        claimed = [e if largest else quotient(v[a], v[subject]) for a, e in es.items()]
+        verdict, cover = covering(best_of(claimed), worlds, WORLDS, each=False)
         return Finding(verdict, ", ".join(f"{display_name(subject)}/{display_name(a)} {fmt(e)}" for a, e in es.items()),
                        join(cover, "ratios of variabilities"))
 
@@ -545,17 +555,18 @@ def _uniform50_fastest(tab: Table) -> Finding:
     algorithms = list(dict.fromkeys(r["algorithm"] for r in rows))
     if not any(("Uniform50m", a) in idx for a in algorithms):
         return unmeasured("Uniform50m not among the worlds run")
-    vs, texts = [], []
+    others_over_u: list[Estimate] = []
+    texts: list[str] = []
     for a in algorithms:
         u = idx.get(("Uniform50m", a))
         if u is None:
             continue
-        es = {w: e for w in WORLDS if w != "Uniform50m" and (w, a) in idx and (e := ratio(u, idx[(w, a)]))}
-        vs += [below(e, 1.0) for e in es.values()]
+        es = {w: e for w in WORLDS if w != "Uniform50m" and (w, a) in idx and (e := ratio(idx[(w, a)], u))}
+        others_over_u += list(es.values())
         if es:
-            near = max(es, key=lambda w: es[w].value)
-            texts.append(f"{display_name(a)}: t(Uniform50m)/t({near}) {fmt(es[near])}")
-    verdict, cover = covering(every(vs), {r["world"] for r in rows}, WORLDS)
+            near = min(es, key=lambda w: es[w].value)
+            texts.append(f"{display_name(a)}: t({near})/t(Uniform50m) {fmt(es[near])}")
+    verdict, cover = covering(best_of(others_over_u), {r["world"] for r in rows}, WORLDS)
     return Finding(verdict, "; ".join(texts), join(cover, "against each algorithm's next fastest world shown"))
 
 
@@ -936,6 +947,8 @@ _IN = "agrees if the study's number is inside our 95 % CI (±0.005, its rounding
 _N0 = ("; N0-Q1: these numbers lie below N100-Q40's own 30–77 % range, so they are N0-Q1's "
        "(the note gives N100-Q40's verdict)")
 _DIR = "; undecided when the CI holds the threshold"
+_BEST = ("; differs only if another is significantly on the other side at the family-wise 95 % level "
+         "(claim_rules.best_of: Bonferroni over the comparisons); undecided otherwise")
 _NT = "not testable here, because "
 
 CLAIMS: tuple[StudyClaim, ...] = (
@@ -1005,8 +1018,10 @@ CLAIMS: tuple[StudyClaim, ...] = (
                + _DIR, _queue([("n100q80", "n100q40"), ("n100q120", "n100q40")], lambda e: above(e, 1.0), "t ratio")),
     StudyClaim("queue-best", "queue", "Q40 is the best queue size over the ten worlds", "Q40 best (Fig. 5c)",
                "agrees if t(N100-Q)/t(N100-Q40) for every other Q (geometric mean over the ten worlds) has a 95 % CI "
-               "above 1; differs if one lies below 1; undecided otherwise",
-               _queue([(f"n100q{q}", "n100q40") for q in (1, 8, 20, 80, 120)], lambda e: above(e, 1.0), "t ratio")),
+               "above 1; differs if one lies below 1 at the family-wise 95 % level (Bonferroni over the 5, z = 2.58); "
+               "undecided otherwise",
+               _queue([(f"n100q{q}", "n100q40") for q in (1, 8, 20, 80, 120)], lambda e: above(e, 1.0), "t ratio",
+                      combine=best_of)),
     StudyClaim("queue-large-cause", "queue",
                "Large queues lose too much information to make the gradient useful for the current location",
                "qualitative (cause)", _NT + "the gradient's information is not a quantity the runs record "
@@ -1026,7 +1041,7 @@ CLAIMS: tuple[StudyClaim, ...] = (
     StudyClaim("foraging-weakest50m", "foraging",
                "The weakest RepAtt improvement among the 50 m worlds is Uniform50m, 33 %", "Uniform50m, t/RW = 0.67",
                "agrees if 0.67 is inside the CI of N0-Q1's t/RW in Uniform50m (±0.005) and it is significantly larger than "
-               "in each other 50 m world" + _DIR + "; N0-Q1: the same paragraph as 77 %", _weakest_50m("n0q1", "n100q40")),
+               "in each other 50 m world" + _BEST + "; N0-Q1: the same paragraph as 77 %", _weakest_50m("n0q1", "n100q40")),
     StudyClaim("foraging-repatt100m", "foraging",
                "100 m worlds: RepAtt improves on RW by 83, 63, 37, 71 and 32 % (One, Two, Four, Half, Uniform)",
                "t/RW = 0.17, 0.37, 0.63, 0.29, 0.68", _IN + " in all five worlds" + _N0,
@@ -1062,7 +1077,7 @@ CLAIMS: tuple[StudyClaim, ...] = (
                "RepAtt's effectiveness is more pronounced when targets are clustered in smaller regions",
                "qualitative",
                "agrees if, for both settings and both sizes, t/RW in the One world is significantly below every other "
-               "world of that size" + _DIR + " (read as: the single small cluster is where RepAtt gains most)",
+               "world of that size" + _BEST + " (read as: the single small cluster is where RepAtt gains most)",
                _one_strongest),
     StudyClaim("foraging-fig6-gains", "foraging",
                "Fig. 6's caption gives the gains a_d = 10 (A4m10d-R1m10d) where the text gives a_d = 100",
@@ -1072,19 +1087,20 @@ CLAIMS: tuple[StudyClaim, ...] = (
     # IV-E, robustness
     StudyClaim("robustness-uniform50m", "robustness", "Uniform50m is the fastest world for every algorithm",
                "Uniform50m for all four",
-               "agrees if, for every algorithm, t(Uniform50m)/t(world) has a 95 % CI below 1 for each other world" + _DIR,
-               _uniform50_fastest),
+               "agrees if, for every algorithm, t(world)/t(Uniform50m) has a 95 % CI above 1 for each other world; "
+               "differs if one lies below 1 at the family-wise 95 % level (Bonferroni over the algorithms × worlds, "
+               "z = 3.20 for 36); undecided otherwise", _uniform50_fastest),
     StudyClaim("robustness-variability", "robustness",
                "Variability (largest over smallest mean t_90 across the ten worlds): RW 7.91, ALNS 1.49, N0-Q1 1.90, "
                "N100-Q40 2.91", "7.91, 1.49, 1.90, 2.91",
                _IN + " for each algorithm (over fewer worlds ours is a lower bound)", _variability),
     StudyClaim("robustness-rw-least", "robustness", "RW has the highest variability (the least robust)",
                "RW 7.91 highest",
-               "agrees if var(RW)/var(other) has a 95 % CI above 1 for every other algorithm" + _DIR,
-               _var_order("rw", lambda e: above(e, 1.0))),
+               "agrees if var(RW)/var(other) has a 95 % CI above 1 for every other algorithm" + _BEST,
+               _var_order("rw", largest=True)),
     StudyClaim("robustness-alns-most", "robustness", "ALNS has the least variability", "ALNS 1.49 lowest",
-               "agrees if var(ALNS)/var(other) has a 95 % CI below 1 for every other algorithm" + _DIR,
-               _var_order("alns", lambda e: below(e, 1.0))),
+               "agrees if var(ALNS)/var(other) has a 95 % CI below 1 for every other algorithm" + _BEST,
+               _var_order("alns", largest=False)),
     StudyClaim("robustness-no-outlier", "robustness", "RepAtt gives no outlier across the ten worlds",
                "no outlier (Fig. 7)",
                "agrees if every world's t / t(best world) of N0-Q1 and N100-Q40 has its CI inside the Tukey fences of "
