@@ -305,24 +305,18 @@ def _subset_note(n: int) -> str:
     return "" if n >= _FULL_GRID else f"a grid of {n} combinations, not the study's {_FULL_GRID}"
 
 
-def _not_worse(e: Estimate) -> str:
-    """Claim "x is the best": contradicted only when x is significantly slower than our best (CI above 1)."""
-    v = above(e, 1.0)
-    return {"agrees": "differs", "differs": "agrees", "undecided": "agrees"}.get(v, v)
-
-
-def _none_faster(against: Mapping[str, Estimate | None]) -> tuple[str, str | None, Estimate, float]:
-    """Claim "x is the best of these": each entry is t_x / t_j for another candidate j. Contradicted when some
-    j is significantly faster (the CI above 1) at the family-wise level over all of them
-    (:func:`.claim_rules.family_z`, Bonferroni). Testing only against our own fastest would be biased
-    against x: our fastest is the minimum of many noisy means, so its mean is optimistic (the winner's
-    curse). Returns the verdict, the j closest to contradicting it, its widened estimate and z."""
-    z = family_z(len(against))
-    wide = {j: widened(e, z) for j, e in against.items() if e is not None and e.finite}
-    if not wide:
+def _none_faster(others_over_x: Mapping[str, Estimate | None]) -> tuple[str, str | None, Estimate, float]:
+    """Claim "x ranks first": each entry is t_j / t_x for another candidate j. :func:`.claim_rules.best_of`,
+    except that only a contradiction counts (x need not be significantly faster than every one of many
+    near-ties: "undecided" reads as agreeing). Returns the verdict, the j closest to being faster than x,
+    its estimate with the family-wise CI, and that z."""
+    es = {j: e for j, e in others_over_x.items() if e is not None and e.finite}
+    z = family_z(len(es))
+    if not es:
         return "not measured", None, Estimate(math.nan), z
-    closest = max(wide, key=lambda j: (math.isfinite(wide[j].valid[0]), wide[j].valid[0]))
-    return every(_not_worse(e) for e in wide.values()), closest, wide[closest], z
+    verdict = best_of(list(es.values()))
+    closest = min(es, key=lambda j: es[j].value)
+    return ("agrees" if verdict == "undecided" else verdict), closest, widened(es[closest], z), z
 
 
 def _family_note(count: int, z: float) -> str:
@@ -340,7 +334,7 @@ def _gains_best(tab: Table) -> Finding:
     rows = _gains_rows(tab)
     idx = index(rows, "world", "gains")
     worlds = sorted({r["world"] for r in rows})
-    against = {r["gains"]: log_mean([x for w in worlds if (x := ratio(idx.get((w, BEST_GAINS)), idx.get((w, r["gains"]))))])
+    against = {r["gains"]: log_mean([x for w in worlds if (x := ratio(idx.get((w, r["gains"])), idx.get((w, BEST_GAINS))))])
                for r in ranking if r["gains"] != BEST_GAINS}
     verdict, closest, e, z = _none_faster(against)
     if first == BEST_GAINS:
@@ -351,7 +345,7 @@ def _gains_best(tab: Table) -> Finding:
     verdict, cover = covering(verdict, worlds, WORLDS, each=True)
     ours = f"rank {place['rank']} of {len(ranking)}"
     if first != BEST_GAINS and closest is not None:
-        ours += f"; t / t({closest}) {fmt(e)} over worlds (family-wise CI)"
+        ours += f"; t({closest}) / t {fmt(e)} over worlds (family-wise CI)"
     return Finding(verdict, ours, join(cover, subset, "" if first == BEST_GAINS else
                                        f"our first: {first}; " + _family_note(len(against), z)))
 
@@ -400,14 +394,14 @@ def _uniform_best(tab: Table) -> Finding:
     if mine is None:
         return unmeasured("no N100-Q40 run of A1m10d-R1m100d in Uniform100m (the --quick grid has r_d in {1, 10})")
     best = min(rows, key=lambda r: r["mean_t90"])
-    against = {r["gains"]: ratio(mine, r) for r in rows if r is not mine}
+    against = {r["gains"]: ratio(r, mine) for r in rows if r is not mine}
     verdict, closest, e, z = _none_faster(against)
     if best is mine:
         verdict = "agrees"
     subset = _subset_note(len(rows))
     if subset and verdict != "differs":
         verdict, subset = "not measured", subset + f" (in it: {verdict})"
-    ours = "our fastest" if best is mine else f"t(A1m10d-R1m100d) / t({closest}) {fmt(e)} (family-wise CI)"
+    ours = "our fastest" if best is mine else f"t({closest}) / t(A1m10d-R1m100d) {fmt(e)} (family-wise CI)"
     return Finding(verdict, ours, join(subset, "N100-Q40, the comm the study ranks by",
                                        "" if best is mine else f"our fastest: {best['gains']}; " +
                                        _family_note(len(against), z)))
