@@ -169,6 +169,7 @@ def test_plot_and_export(swept, tmp_path, capsys):
     (["table", "foraging", "--store", "{tmp}/missing.sqlite"], "does not exist"),
     (["plot", "foraging", "--store", "{tmp}/x.sqlite", "--out", "{tmp}/fig.gif"], "--out"),
     (["export", "--store", "{tmp}/notes.txt", "--out", "{tmp}/o.csv", "--format", "csv"], "not a swarmforage store"),
+    (["reproduce", "--stored-only", "--out", "{tmp}/r", "--store", "{tmp}/missing.sqlite"], "--stored-only"),
 ])
 def test_errors_are_one_line_with_exit_code_2(tmp_path, capsys, argv, match):
     (tmp_path / "notes.txt").write_text("not a ledger")
@@ -207,6 +208,25 @@ def test_reproduce_writes_figures_tables_and_a_report(tmp_path):
     assert all(f"| {r['experiment']} | {r['runs']} |" in report for r in recorded["rows"])
     assert (out / "figures" / "fig9_vision-1d.png").stat().st_size > 0
     assert json.loads((out / "tables" / "vision-1d.json").read_text())["parts"]["per_point"]["rows"]
+    # --stored-only runs nothing: the complete experiment gets the same verdicts, the missing one is listed
+    # as incomplete with its stored count, and its claims are 'not measured'
+    ledger = out / "results.sqlite"
+    before = _count(ledger)
+    again = tmp_path / "stored"
+    assert main(["reproduce", "--stored-only", "--quick", "--experiments", "vision-1d,queue", "--reps", "1",
+                 "--max-time", "200", "--store", str(ledger), "--out", str(again)]) == 0
+    assert _count(ledger) == before
+    stored = (again / "report.md").read_text()
+
+    def verdicts(text):
+        return [re.findall(r"\*\*(agrees|differs|undecided|not measured|not testable)\*\*", line)
+                for line in text.splitlines() if line.startswith("| vision1d-")]
+
+    assert verdicts(report) and verdicts(stored) == verdicts(report)
+    incomplete = next(line for line in stored.splitlines() if "incomplete in the ledger under paper" in line)
+    assert f"queue ({len(claims_of('queue'))} claims; 0 of " in incomplete and "vision-1d" not in incomplete
+    assert all("**not measured**" in line for line in stored.splitlines() if line.startswith("| queue-"))
+    assert not (again / "tables" / "queue.json").exists()
 
 
 def test_commands_are_registered():

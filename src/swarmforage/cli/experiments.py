@@ -336,7 +336,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         path = reproduce(args.out, _executor_factory(args), quick=args.quick, store=args.store, experiments=chosen,
                          progress=printer, reps=args.reps, max_time=args.max_time,
                          profiles=_split(args.profiles) or (),
-                         prepare=functools.partial(prepare_sweep, local=args.executor == "local"))
+                         prepare=functools.partial(prepare_sweep, local=args.executor == "local"),
+                         stored_only=args.stored_only)
     finally:
         printer.close()
     print(f"wrote {path}", file=sys.stderr)
@@ -446,6 +447,9 @@ def register(subparsers) -> None:
     p.add_argument("--experiments", default=None, metavar="E1,E2", help="only these experiments")
     p.add_argument("--profiles", default="paper", metavar="P1,P2",
                    help="profiles to run and report side by side: paper, original or paper,original (default paper)")
+    p.add_argument("--stored-only", action="store_true",
+                   help="run nothing: report the experiments whose runs are all in --store and list the others with "
+                        "how many of their runs are stored (reads the ledger while a study still writes to it)")
     _executor_options(p)
     p.set_defaults(handler=_cmd_reproduce)
 

@@ -70,13 +70,19 @@ def reproduce(out: str | Path, executor_factory: Callable[[], Executor], quick: 
               store: str | Path | None = None, experiments: tuple[str, ...] | None = None,
               progress: Callable[[Progress], None] | None = None, reps: int | None = None,
               max_time: float | None = None, profiles: Sequence[str] = ("paper",),
-              prepare: Callable[[Experiment, Store, GridOptions], None] | None = None) -> Path:
+              prepare: Callable[[Experiment, Store, GridOptions], None] | None = None,
+              stored_only: bool = False) -> Path:
     """Run ``experiments`` (default: all registered) under each of ``profiles`` into ``store``; write tables,
     figures and the report.
 
     ``reps`` and ``max_time`` (s), when given, replace every experiment's own (quick) values.
     ``prepare(experiment, store, options)``, when given, is called before each sweep (the CLI
     plans missing ALNS routes there, with progress).
+
+    ``stored_only``: run nothing; report each experiment whose runs are all in ``store`` and list
+    the others as incomplete, with how many of their runs are stored (a report of a ledger that a
+    long full-size study is still filling; the store is opened read-only, so the study may keep
+    writing to it).
 
     Returns the report's path. Interrupting (Ctrl-C) keeps the finished runs; rerunning
     continues.
@@ -96,11 +102,20 @@ def reproduce(out: str | Path, executor_factory: Callable[[], Executor], quick: 
     chosen = [get(n) for n in (experiments or names())]
     outcomes: list[ExperimentOutcome] = []
     started = time.monotonic()
-    with open_store(store_path):  # refuse an unwritable ledger (or a second writer) before any run
-        pass
+    if stored_only:
+        if not store_path.is_file():
+            raise ConfigError("--store", str(store_path), "must be an existing ledger with --stored-only")
+    else:
+        with open_store(store_path):  # refuse an unwritable ledger (or a second writer) before any run
+            pass
     for profile in profiles:
         for e in chosen:
             options = GridOptions(quick=quick, reps=reps, max_time=max_time, profile=profile)
+            if stored_only:
+                report = _stored_sweep(e, store_path, options)
+                outcomes.append(_tabulate(e, options, report, store_path, out_dir) if report.complete else
+                                _incomplete(e, options, report))
+                continue
             with open_store(store_path) as st:
                 if prepare is not None:
                     prepare(e, st, options)
@@ -111,6 +126,22 @@ def reproduce(out: str | Path, executor_factory: Callable[[], Executor], quick: 
     path = out_dir / "report.md"
     path.write_text(write_report(outcomes, quick, time.monotonic() - started, store_path))
     return path
+
+
+def _stored_sweep(e: Experiment, store_path: Path, options: GridOptions) -> SweepReport:
+    """What a sweep of ``e`` would find in the ledger now, without running anything: its runs and how
+    many of them are stored."""
+    keys = {s.run_key for s in e.specs(options)}
+    with open_store(store_path, readonly=True) as st:
+        stored = len(keys & st.keys(e.namespace))
+    return SweepReport(e.name, len(keys), stored, 0, 0, 0.0)
+
+
+def _incomplete(e: Experiment, options: GridOptions, sweep: SweepReport) -> ExperimentOutcome:
+    """An experiment left out of a ``stored_only`` report because the ledger lacks some of its runs."""
+    why = (f"incomplete in the ledger: {sweep.reused:,} of {sweep.total:,} runs stored (a report with "
+           "--stored-only runs nothing; run the experiment into the same ledger to finish it)")
+    return ExperimentOutcome(e, options, sweep, None, None, (), error=why)
 
 
 def _tabulate(e: Experiment, options: GridOptions, sweep: SweepReport, store_path: Path, out_dir: Path) -> ExperimentOutcome:
@@ -158,6 +189,12 @@ def _summary(outcomes: list[ExperimentOutcome], profiles: Sequence[str]) -> list
         lines.append(f"- **{p}** profile, {len(results)} claims: {counts['agrees']} agree, {counts['differs']} differ, "
                      f"{counts['undecided']} undecided (the 95 % CI cannot tell), {counts['not measured']} not measured, "
                      f"{counts['not testable']} not testable here" + (f"; differ: {', '.join(differ)}" if differ else ""))
+        incomplete = [(o, len(claims_of(o.experiment.name))) for o in outcomes
+                      if o.profile == p and not o.claims and not o.sweep.complete]
+        if incomplete:
+            lines.append(f"  - incomplete in the ledger under {p}, so not in these counts: " + ", ".join(
+                f"{o.experiment.name} ({k} claims; {o.sweep.reused:,} of {o.sweep.total:,} runs stored)"
+                for o, k in incomplete))
         left_out = _left_out(outcomes, p)
         if left_out:
             lines.append(f"  - not in this report under {p}: " + ", ".join(f"{n} ({k} claims)" for n, k in left_out)
