@@ -262,10 +262,15 @@ def _q(tab: Table, a: str, b: str) -> tuple[Estimate, list[str]]:
     return log_mean([e for w in worlds if (e := ratio(idx[(w, a)], idx[(w, b)]))]), worlds
 
 
-def _queue(pairs: Sequence[tuple[str, str]], decide: Callable[[Estimate], str], label: str,
-           combine: Callable[[list[Estimate]], str] | None = None) -> Callable[[Table], Finding]:
-    """The ratios ``t(a)/t(b)`` of ``pairs``; each decided by ``decide`` and all must agree, or all decided at
-    once by ``combine`` (a "best of" claim: :func:`.claim_rules.best_of`)."""
+def _each(decide: Callable[[Estimate], str]) -> Callable[[list[Estimate]], str]:
+    """A rule over several estimates that holds when ``decide`` holds for each (:func:`.claim_rules.every`)."""
+    return lambda estimates: every(decide(e) for e in estimates)
+
+
+def _queue(pairs: Sequence[tuple[str, str]], decide: Callable[[list[Estimate]], str], label: str
+           ) -> Callable[[Table], Finding]:
+    """The ratios ``t(a)/t(b)`` of ``pairs``, decided together by ``decide``: :func:`_each` of a per-ratio rule,
+    or a "best of" rule (:func:`.claim_rules.best_of`)."""
     def check(tab: Table) -> Finding:
         got = [(a, b, *_q(tab, a, b)) for a, b in pairs]
         got = [g for g in got if g[3]]
@@ -273,8 +278,7 @@ def _queue(pairs: Sequence[tuple[str, str]], decide: Callable[[Estimate], str], 
             return unmeasured()
         worlds = set.intersection(*(set(g[3]) for g in got))
         estimates = [g[2] for g in got]
-        combined = combine(estimates) if combine else every(decide(e) for e in estimates)
-        verdict, cover = covering(combined, worlds, WORLDS, each=False)
+        verdict, cover = covering(decide(estimates), worlds, WORLDS, each=False)
         return Finding(verdict, f"{label}: " + ", ".join(f"{display_name(a)}/{display_name(b)} {fmt(e)}"
                                                          for a, b, e, _ in got),
                        join(cover, "geometric mean over worlds of per-world ratios (delta-method CI)"))
@@ -283,7 +287,7 @@ def _queue(pairs: Sequence[tuple[str, str]], decide: Callable[[Estimate], str], 
 
 
 def _queue_q1(tab: Table) -> Finding:
-    return _queue([("n100q1", "rw")], lambda e: within(e, *SAME), "t/t_RW")(tab)
+    return _queue([("n100q1", "rw")], _each(lambda e: within(e, *SAME)), "t/t_RW")(tab)
 
 
 # --------------------------------------------------------------------------- gains
@@ -998,24 +1002,24 @@ CLAIMS: tuple[StudyClaim, ...] = (
     StudyClaim("queue-noise-hurts", "queue", "Moving from N0-Q1 to N100-Q1 is extremely detrimental",
                "qualitative (Fig. 5c)",
                "agrees if t(N100-Q1)/t(N0-Q1), geometric mean over the ten worlds, has a 95 % CI above 1" + _DIR,
-               _queue([("n100q1", "n0q1")], lambda e: above(e, 1.0), "t ratio")),
+               _queue([("n100q1", "n0q1")], _each(lambda e: above(e, 1.0)), "t ratio")),
     StudyClaim("queue-q1", "queue", "N100-Q1 performs about as Random Walk", "t/RW ≈ 1 (Fig. 5c)",
                "agrees if the geometric mean over the ten worlds of t(N100-Q1)/t_RW has its 95 % CI inside 1/1.1–1.1 "
                "(equivalence margin: SAME in claims.py), differs if wholly outside", _queue_q1),
     StudyClaim("queue-improve", "queue", "Every queue size Q in {8, 20, 40, 80, 120} improves on Q1 under noise",
                "qualitative (Fig. 5c)",
                "agrees if, for every Q, t(N100-Q)/t(N100-Q1) (geometric mean over the ten worlds) has a 95 % CI below 1"
-               + _DIR, _queue([(f"n100q{q}", "n100q1") for q in (8, 20, 40, 80, 120)], lambda e: below(e, 1.0),
-                             "t ratio")),
+               + _DIR, _queue([(f"n100q{q}", "n100q1") for q in (8, 20, 40, 80, 120)],
+                             _each(lambda e: below(e, 1.0)), "t ratio")),
     StudyClaim("queue-large", "queue", "Q80 and Q120 do worse than Q40", "qualitative (Fig. 5c)",
                "agrees if t(Q80)/t(Q40) and t(Q120)/t(Q40) (geometric means over the ten worlds) have 95 % CIs above 1"
-               + _DIR, _queue([("n100q80", "n100q40"), ("n100q120", "n100q40")], lambda e: above(e, 1.0), "t ratio")),
+               + _DIR, _queue([("n100q80", "n100q40"), ("n100q120", "n100q40")], _each(lambda e: above(e, 1.0)),
+                             "t ratio")),
     StudyClaim("queue-best", "queue", "Q40 is the best queue size over the ten worlds", "Q40 best (Fig. 5c)",
                "agrees if t(N100-Q)/t(N100-Q40) for every other Q (geometric mean over the ten worlds) has a 95 % CI "
                "above 1; differs if one lies below 1 at the family-wise 95 % level (Bonferroni over the 5, z = 2.58); "
                "undecided otherwise",
-               _queue([(f"n100q{q}", "n100q40") for q in (1, 8, 20, 80, 120)], lambda e: above(e, 1.0), "t ratio",
-                      combine=best_of)),
+               _queue([(f"n100q{q}", "n100q40") for q in (1, 8, 20, 80, 120)], best_of, "t ratio")),
     StudyClaim("queue-large-cause", "queue",
                "Large queues lose too much information to make the gradient useful for the current location",
                "qualitative (cause)", _NT + "the gradient's information is not a quantity the runs record "
