@@ -18,7 +18,9 @@ BEGIN, END = "<!-- full-size report: begin -->", "<!-- full-size report: end -->
 _SUMMARY = re.compile(r"^- \*\*(\w+)\*\* profile, (\d+) claims: (\d+) agree, (\d+) differ, (\d+) undecided .*?, "
                       r"(\d+) not measured, (\d+) not testable here", re.M)
 _ROW = re.compile(r"^\| (paper|original) \| (\d+) \| (\d+) \| (\d+) \| (\d+) \| (\d+) \| (\d+) \|$", re.M)
-_LEFT_OUT = re.compile(r"^  - not in this report under (\w+): (.*?) —", re.M)
+#: the summary's lines under a profile that name experiments whose claims the counts leave out: not run into
+#: the report, or (``reproduce --stored-only``) incomplete in the ledger
+_LEFT_OUT = re.compile(r"^  - (?:not in this report|incomplete in the ledger) under (\w+)[^:]*: (.*?)(?: —|$)", re.M)
 
 
 def summary_counts(markdown: str) -> dict[str, tuple[int, ...]]:
@@ -43,6 +45,16 @@ def test_the_summary_parser_reads_the_report_format():
     assert summary_counts(line.replace("38 claims", "38 claim")) == {}
 
 
+def test_the_left_out_parser_reads_both_kinds_of_line():
+    text = ("  - incomplete in the ledger under paper, so not in these counts: gains (10 claims; 1 of 9 runs stored)\n"
+            "  - not in this report under original: vision-foraging (7 claims), gains (10 claims) — run them")
+    found = _LEFT_OUT.findall(text)
+    assert found == [("paper", "gains (10 claims; 1 of 9 runs stored)"),
+                     ("original", "vision-foraging (7 claims), gains (10 claims)")]
+    assert [re.findall(r"([\w-]+) \(\d+ claims[);]", left) for _, left in found] == [["gains"],
+                                                                                   ["vision-foraging", "gains"]]
+
+
 def test_docs_hold_the_generated_full_size_report_and_its_summary():
     report, doc = REPORT.read_text(), DOC.read_text()
     assert "- mode: **full**" in report, "docs/report/report.md must be a full-size report"
@@ -50,7 +62,7 @@ def test_docs_hold_the_generated_full_size_report_and_its_summary():
     counts = summary_counts(report)
     assert set(counts) == {"paper", "original"}
     assert summary_counts(embedded) == counts
-    assert dict(_LEFT_OUT.findall(embedded)) == dict(_LEFT_OUT.findall(report))
+    assert _LEFT_OUT.findall(embedded) == _LEFT_OUT.findall(report)
     for profile, (claims, *verdicts) in counts.items():
         assert sum(verdicts) == claims, profile
 
@@ -62,5 +74,5 @@ def test_the_readme_verdict_counts_are_the_full_size_reports():
     assert "quick report says" not in readme
     section = readme.split("**What the full-size report says**", 1)[1].split("\n\n|", 1)[0]
     for profile, left in _LEFT_OUT.findall(report):
-        for name in re.findall(r"([\w-]+) \(\d+ claims\)", left):
+        for name in re.findall(r"([\w-]+) \(\d+ claims[);]", left):
             assert name in section, f"the README must say the report leaves out {name} ({profile})"
