@@ -7,8 +7,11 @@ equal that summary, profile by profile, and name the experiments the report leav
 
 from __future__ import annotations
 
+import importlib.util
 import re
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "reproduction.md"
@@ -76,3 +79,28 @@ def test_the_readme_verdict_counts_are_the_full_size_reports():
     for profile, left in _LEFT_OUT.findall(report):
         for name in re.findall(r"([\w-]+) \(\d+ claims[);]", left):
             assert name in section, f"the README must say the report leaves out {name} ({profile})"
+
+
+def _embed_tool():
+    spec = importlib.util.spec_from_file_location("embed_report", ROOT / "tools" / "embed_report.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_embedded_copy_is_what_the_tool_makes_from_the_report():
+    """docs/reproduction.md between its markers is exactly tools/embed_report.py's excerpt of docs/report/report.md
+    (a hand edit of the copy, or a report regenerated without re-embedding, fails here)."""
+    tool = _embed_tool()
+    doc = DOC.read_text()
+    assert tool.embed(doc, tool.excerpt(REPORT.read_text())) == doc
+    assert tool.embed(doc, "changed") != doc
+
+
+def test_the_tool_refuses_a_quick_report_and_a_page_without_markers(tmp_path):
+    tool = _embed_tool()
+    (tmp_path / "report.md").write_text(REPORT.read_text().replace("- mode: **full**", "- mode: **quick**"))
+    with pytest.raises(SystemExit, match="not a full-size report"):
+        tool.main([str(tmp_path), "--docs", str(tmp_path)])
+    with pytest.raises(SystemExit, match="markers|must hold"):
+        tool.embed("no markers here", "x")
