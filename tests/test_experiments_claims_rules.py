@@ -396,6 +396,11 @@ def test_gains_uniform_best_compares_with_every_combination_at_the_family_wise_l
     assert verdicts(1.012) == ("agrees", "agrees")
     assert verdicts(1.03) == ("agrees", "differs")
 
+    # without Uniform100m it is not measured, and says that the world (not the quick grid's r_d) is missing
+    tab = gains_table({k: v for k, v in base.items() if k[0] != world})
+    finding = {c.claim.key: c.finding for c in check_claims("gains", tab)}["gains-uniform-best"]
+    assert finding.verdict == "not measured" and finding.note == "no N100-Q40 gain runs in Uniform100m"
+
 
 def test_best_of_agrees_per_comparison_and_differs_only_family_wise():
     """``best_of`` on estimates t_j/t_x with se_ln = 0.01 (CI x·exp(±1.96·0.01)): among 36 candidates

@@ -395,6 +395,8 @@ def _uniform_best(tab: Table) -> Finding:
     """A1m10d-R1m100d is the best in Uniform100m: :func:`_none_faster` over the other combinations there."""
     rows = _gains_rows(tab, world="Uniform100m")
     mine = next((r for r in rows if r["gains"] == "A1m10d-R1m100d"), None)
+    if not rows:
+        return unmeasured("no N100-Q40 gain runs in Uniform100m")
     if mine is None:
         return unmeasured("no N100-Q40 run of A1m10d-R1m100d in Uniform100m (the --quick grid has r_d in {1, 10})")
     best = min(rows, key=lambda r: r["mean_t90"])
