@@ -17,7 +17,18 @@ ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "reproduction.md"
 REPORT = ROOT / "docs" / "report" / "report.md"
 README = ROOT / "README.md"
-BEGIN, END = "<!-- full-size report: begin -->", "<!-- full-size report: end -->"
+
+
+def _embed_tool():
+    """tools/embed_report.py, the script that writes the docs' copy of a report (not a package module)."""
+    spec = importlib.util.spec_from_file_location("embed_report", ROOT / "tools" / "embed_report.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+TOOL = _embed_tool()
+BEGIN, END = TOOL.BEGIN, TOOL.END
 _SUMMARY = re.compile(r"^- \*\*(\w+)\*\* profile, (\d+) claims: (\d+) agree, (\d+) differ, (\d+) undecided .*?, "
                       r"(\d+) not measured, (\d+) not testable here", re.M)
 _ROW = re.compile(r"^\| (paper|original) \| (\d+) \| (\d+) \| (\d+) \| (\d+) \| (\d+) \| (\d+) \|$", re.M)
@@ -81,26 +92,17 @@ def test_the_readme_verdict_counts_are_the_full_size_reports():
             assert name in section, f"the README must say the report leaves out {name} ({profile})"
 
 
-def _embed_tool():
-    spec = importlib.util.spec_from_file_location("embed_report", ROOT / "tools" / "embed_report.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_the_embedded_copy_is_what_the_tool_makes_from_the_report():
     """docs/reproduction.md between its markers is exactly tools/embed_report.py's excerpt of docs/report/report.md
     (a hand edit of the copy, or a report regenerated without re-embedding, fails here)."""
-    tool = _embed_tool()
     doc = DOC.read_text()
-    assert tool.embed(doc, tool.excerpt(REPORT.read_text())) == doc
-    assert tool.embed(doc, "changed") != doc
+    assert TOOL.embed(doc, TOOL.excerpt(REPORT.read_text())) == doc
+    assert TOOL.embed(doc, "changed") != doc
 
 
 def test_the_tool_refuses_a_quick_report_and_a_page_without_markers(tmp_path):
-    tool = _embed_tool()
     (tmp_path / "report.md").write_text(REPORT.read_text().replace("- mode: **full**", "- mode: **quick**"))
     with pytest.raises(SystemExit, match="not a full-size report"):
-        tool.main([str(tmp_path), "--docs", str(tmp_path)])
+        TOOL.main([str(tmp_path), "--docs", str(tmp_path)])
     with pytest.raises(SystemExit, match="markers|must hold"):
-        tool.embed("no markers here", "x")
+        TOOL.embed("no markers here", "x")
