@@ -418,3 +418,17 @@ def test_best_of_agrees_per_comparison_and_differs_only_family_wise():
     assert best_of([e(0.975)]) == "differs"  # one candidate: the 95 % bound itself
     assert best_of(slower + [e(1.005, "?")]) == "not measured"  # censoring leaves it open
     assert best_of([]) == "not measured"
+
+
+def test_gains_clustered_notes_the_other_readings_of_which_worlds_are_clustered():
+    """The study's trend in its example world One100m only, against it in the other clustered worlds (as at full size
+    under paper): the claim read over all non-Uniform worlds differs, and its note gives the example world's reading
+    as agreeing and the One/Two/Half reading as differing (it holds five contradicting worlds of six)."""
+    agreeing, against = gains_log_times(), _gains_mut("clustered")
+    tab = gains_table({k: (agreeing if k[0] == "One100m" else against)[k] for k in agreeing})
+    finding = {c.claim.key: c.finding for c in check_claims("gains", tab)}["gains-clustered"]
+    assert finding.verdict == "differs"
+    assert "read as the study's example One100m alone: agrees (ρ(rank, ln a_m) " in finding.note
+    assert "read as One, Two and Half only (IV-D's highly clustered worlds): differs" in finding.note
+    swim = {c.claim.key: c.finding for c in check_claims("gains", gains_table(agreeing))}["gains-uniform-swim"]
+    assert swim.verdict == "agrees" and "read as the study's example Uniform100m alone: agrees" in swim.note

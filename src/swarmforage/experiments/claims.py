@@ -17,6 +17,11 @@ and the alternative's verdict):
 - *"effectiveness" reduced by noise*: the relative loss of improvement,
   ``1 − (1 − t_N100/t_RW)/(1 − t_N0/t_RW)``; the other reading (``t_N100/t_N0 − 1``) would put
   N100-Q40 at 0.24 of RW in One100m, outside the study's own 30–77 % range;
+- *which worlds are "clustered"* (gains-clustered, "clustered environments (for example One100m,
+  Fig. 5a)"): every non-Uniform world, since the next paragraph contrasts them with "less
+  clustered environments (for example Uniform100m)"; the note gives the study's example world
+  alone and the One, Two and Half worlds (section IV-D calls Four "less clustered") as the other
+  readings; gains-uniform-swim's note gives its example Uniform100m alone;
 - *P_s*: the finite-horizon share of the study's Fig. 3 (:func:`.claim_rules.study_p_s`), which
   is what its figures put on the x-axis, not the chain's stationary value.
 
@@ -354,23 +359,37 @@ def _gains_best(tab: Table) -> Finding:
                                        f"our first: {first}; " + _family_note(len(against), z)))
 
 
-def _rho_check(worlds: Callable[[str], bool], signs: dict[int, int], comm: str = "n100q40") -> Callable[[Table], Finding]:
-    """Spearman ρ(rank in world, ln gain k) with the sign ``signs[k]`` (+1: larger gain ranks worse) in the worlds chosen."""
+def _rho_check(worlds: Callable[[str], bool], signs: dict[int, int], comm: str = "n100q40",
+               alternatives: Sequence[tuple[str, Callable[[str], bool]]] = ()) -> Callable[[Table], Finding]:
+    """Spearman ρ(rank in world, ln gain k) with the sign ``signs[k]`` (+1: larger gain ranks worse) in the worlds chosen.
+
+    ``alternatives`` are other readings of which worlds the statement means (label, world filter); the note gives
+    each one's verdict, which does not change the claim's.
+    """
     names = ("a_m", "a_d", "r_m", "r_d")
 
-    def check(tab: Table) -> Finding:
-        rows = [r for r in _gains_rows(tab, comm) if worlds(r["world"]) and math.isfinite(r.get("rank", math.nan))]
+    def trends(tab: Table, chosen: Callable[[str], bool]) -> tuple[str, str, list[dict]] | None:
+        rows = [r for r in _gains_rows(tab, comm) if chosen(r["world"]) and math.isfinite(r.get("rank", math.nan))]
         if len({r["gains"] for r in rows}) < 4:
-            return unmeasured("needs four or more gain combinations in those worlds")
+            return None
         vs, texts = [], []
         for k, sign in signs.items():
             e = spearman_ci([math.log(_parts(r["gains"])[k]) for r in rows], [r["rank"] for r in rows])
             vs.append(above(e, 0.0) if sign > 0 else below(e, 0.0))
             texts.append(f"ρ(rank, ln {names[k]}) {fmt(e)}")
-        return Finding(every(vs), ", ".join(texts),
+        return every(vs), ", ".join(texts), rows
+
+    def check(tab: Table) -> Finding:
+        main = trends(tab, worlds)
+        if main is None:
+            return unmeasured("needs four or more gain combinations in those worlds")
+        verdict, text, rows = main
+        others = [(label, trends(tab, chosen)) for label, chosen in alternatives]
+        return Finding(verdict, text,
                        join(f"{display_name(comm)} over {len({r['world'] for r in rows})} worlds "
                             f"({', '.join(sorted({r['world'] for r in rows}))})",
-                            "Fisher-z CI; the ranks of one world are not independent, so it is a little narrow"))
+                            "Fisher-z CI; the ranks of one world are not independent, so it is a little narrow",
+                            *(f"read as {label}: {alt[0]} ({alt[1]})" for label, alt in others if alt is not None)))
 
     return check
 
@@ -950,6 +969,11 @@ _DIR = "; undecided when the CI holds the threshold"
 _BEST = ("; differs only if another is significantly on the other side at the family-wise 95 % level "
          "(claim_rules.best_of: Bonferroni over the comparisons); undecided otherwise")
 _NT = "not testable here, because "
+#: other readings of gains-clustered's "clustered environments (for example One100m, Fig. 5a)": the study's example
+#: world alone, and the worlds its section IV-D calls highly clustered (One, Two, Half; Four is "less clustered" there)
+_CLUSTERED_READINGS = (("the study's example One100m alone", lambda w: w == "One100m"),
+                       ("One, Two and Half only (IV-D's highly clustered worlds)",
+                        lambda w: w.startswith(("One", "Two", "Half"))))
 
 CLAIMS: tuple[StudyClaim, ...] = (
     # IV-B, gains
@@ -964,7 +988,8 @@ CLAIMS: tuple[StudyClaim, ...] = (
                "qualitative (Fig. 5a/5b)",
                "agrees if, over the non-Uniform worlds' N100-Q40 per-world ranks, Spearman ρ(rank, ln a_m) and "
                "ρ(rank, ln a_d) are below 0 and ρ(rank, ln r_m), ρ(rank, ln r_d) above 0 at 95 %" + _DIR,
-               _rho_check(lambda w: not w.startswith("Uniform"), {0: -1, 1: -1, 2: +1, 3: +1})),
+               _rho_check(lambda w: not w.startswith("Uniform"), {0: -1, 1: -1, 2: +1, 3: +1},
+                          alternatives=_CLUSTERED_READINGS)),
     StudyClaim("gains-am4", "gains", "a_m = 4 does better than a_m = 10", "qualitative (Fig. 5a/5b)",
                "agrees if t(a_m = 4)/t(a_m = 10) over cells matched on world, comm and the other gains has a 95 % CI "
                "below 1" + _DIR, _am4),
@@ -983,7 +1008,8 @@ CLAIMS: tuple[StudyClaim, ...] = (
                "qualitative (Fig. 5b)",
                "agrees if, over the Uniform worlds' N100-Q40 per-world ranks, Spearman ρ(rank, ln a_m) and "
                "ρ(rank, ln r_m) are above 0 and ρ(rank, ln a_d), ρ(rank, ln r_d) below 0 at 95 %" + _DIR,
-               _rho_check(lambda w: w.startswith("Uniform"), {0: +1, 1: -1, 2: +1, 3: -1})),
+               _rho_check(lambda w: w.startswith("Uniform"), {0: +1, 1: -1, 2: +1, 3: -1},
+                          alternatives=(("the study's example Uniform100m alone", lambda w: w == "Uniform100m"),))),
     StudyClaim("gains-spread-one100m", "gains", "In One100m the best and worst combinations take 0.30 and 1.95 of RW's time",
                "t/RW = 0.30 and 1.95",
                _IN + " for our fastest and our slowest N100-Q40 combination in One100m; full grid only", _spread("One100m", 0.30, 1.95)),
