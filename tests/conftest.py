@@ -2,7 +2,16 @@
 
 from __future__ import annotations
 
+import signal
+
 import pytest
+
+# A shell without job control starts a background job (``make test &``, ``nohup make test &``) with SIGINT
+# ignored, and every process it starts inherits that: the tests that stop a run, a sweep or the server with
+# Ctrl-C (SIGINT) would then wait for a process that never sees it. A handler, unlike SIG_IGN, is reset to the
+# default on exec, so the processes the tests start get Python's own Ctrl-C behaviour again.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @pytest.fixture(autouse=True, scope="session")
