@@ -15,10 +15,7 @@ from __future__ import annotations
 
 import argparse
 
-from swarmforage.experiments.base import GridOptions
-from swarmforage.experiments.registry import get
-from swarmforage.experiments.tables import select_runs
-from swarmforage.store import open_store
+from swarmforage.experiments.tables import ledger_runs
 
 
 def largest(rows: list[dict], algorithm: str) -> dict[str, dict]:
@@ -36,9 +33,7 @@ def main() -> None:
     ap.add_argument("--profile", default="paper", choices=("paper", "original"))
     ap.add_argument("--limit", type=float, default=36_000.0, help="the fixed time limit (s) to read the runs at")
     args = ap.parse_args()
-    e = get("scalability")
-    with open_store(args.store, readonly=True) as st:
-        runs = select_runs(e, st, GridOptions(profile=args.profile))
+    e, runs = ledger_runs("scalability", args.store, args.profile)
     scaled, fixed = (e.table(runs).part("efficiency").rows, e.table(runs, limit=args.limit).part("efficiency").rows)
     single = {r["world"] + r["algorithm"]: r["censored"] for r in fixed if r["n_robots"] == 1}
     print(f"profile {args.profile}: largest E_r (n > 1) per world, scaled limits | read at {args.limit:g} s "

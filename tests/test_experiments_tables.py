@@ -236,3 +236,25 @@ def test_a_finished_run_stored_without_t_90_is_timed_from_its_picks(tmp_path):
     assert sorted(r.t_90 for r in runs) == [3.0, 5.0]  # the 2nd pick of each
     row = e.table(runs).part("per_world").rows[0]
     assert (row["runs"], row["censored"], row["mean_t90"]) == (2, 0, 4.0)
+
+
+def test_ledger_runs_reads_one_profiles_full_size_grid_without_writing(tmp_path):
+    """A run of the full-size paper grid is returned, one of the original profile's grid is not, and the ledger
+    file is not modified (it is opened read-only, beside a study that may still write)."""
+    from swarmforage.experiments.base import GridOptions
+    from swarmforage.experiments.tables import ledger_runs
+    from swarmforage.store import NewRun, open_store
+
+    e = registry.get("foraging")
+    keys = {p: sorted(e.config_keys(e.resolve(GridOptions(profile=p))))[0] for p in ("paper", "original")}
+    assert keys["paper"] != keys["original"]
+    rows = [NewRun(f"k{i}", "foraging", json.dumps({"world": "One50m", "algorithm": "rw", "profile": p}), 0, key, "{}",
+                   i, 10.0 + i, 10.0 + i, False, json.dumps({"t_90": 10.0 + i}), "test")
+            for i, (p, key) in enumerate(keys.items())]
+    path = tmp_path / "s.sqlite"
+    with open_store(path) as st:
+        st.add(rows)
+    before = path.read_bytes()
+    experiment, runs = ledger_runs("foraging", str(path), "paper")
+    assert experiment is e and [r.config_key for r in runs] == [keys["paper"]]
+    assert path.read_bytes() == before

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
 from ..config import ConfigError
-from ..store import Store, StoredRun
+from ..store import Store, StoredRun, open_store
 from ..worlds import WORLDS
 from .algorithms import algorithm_order, display_name
 from .base import Experiment, GridOptions
@@ -163,6 +163,19 @@ def select_runs(experiment: Experiment, store: Store, options: GridOptions | Non
     resolved = experiment.resolve(options)
     keys = experiment.config_keys(resolved)
     return [r for r in runs if r.config_key in keys and (options.reps is None or r.rep < options.reps)]
+
+
+def ledger_runs(name: str, path: str, profile: str = "paper") -> tuple[Experiment, list[StoredRun]]:
+    """The registered experiment ``name`` and its full-size runs under ``profile`` read from the ledger at ``path``.
+
+    The ledger is opened read-only, so a study that is still writing to it is not disturbed
+    (the readers in ``benchmarks/`` that tabulate a full-size ledger use it).
+    """
+    from .registry import get  # here: the registry imports the experiments, which import this module
+
+    experiment = get(name)
+    with open_store(path, readonly=True) as store:
+        return experiment, select_runs(experiment, store, GridOptions(profile=profile))
 
 
 def stop_time(result: Mapping[str, Any]) -> float | None:
