@@ -13,7 +13,7 @@ import sysconfig
 import venv
 from pathlib import Path
 
-from swarmforage.version import __version__, code_version
+from swarmforage.version import __version__, code_version, version_of_checkout
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -35,6 +35,23 @@ def test_version_flag_and_module_entry_point():
 def test_own_checkout_adds_its_commit():
     commit = _git(ROOT, "rev-parse", "--short=10", "HEAD")
     assert code_version().startswith(f"{__version__}+g{commit}")
+
+
+def test_reading_the_version_never_writes_the_checkout(tmp_path):
+    """Every worker asks for the version: that must not take (or leave) ``.git/index.lock`` while its user commits."""
+    (tmp_path / "a.txt").write_text("one\n")
+    _git(tmp_path, "init", "-q")
+    _git(tmp_path, "add", "a.txt")
+    _git(tmp_path, "commit", "-q", "-m", "one")
+    index = tmp_path / ".git" / "index"
+    os.utime(tmp_path / "a.txt", ns=(10**18, 10**18))  # same content, new stat: a plain `git status` rewrites the index
+    before = (index.read_bytes(), index.stat().st_mtime_ns)
+    commit = _git(tmp_path, "rev-parse", "--short=10", "HEAD")
+    assert version_of_checkout(tmp_path) == f"{__version__}+g{commit}"
+    assert (index.read_bytes(), index.stat().st_mtime_ns) == before
+    (tmp_path / "a.txt").write_text("two\n")
+    assert version_of_checkout(tmp_path) == f"{__version__}+g{commit}-dirty"
+    assert not (tmp_path / ".git" / "index.lock").exists()
 
 
 def test_install_inside_another_git_repository_names_its_own_version(tmp_path):

@@ -36,10 +36,12 @@ def test_every_command_that_reads_a_configuration_takes_plugin():
     for name in PLUGIN_COMMANDS:
         parser = sub.choices[name]
         nested = [a for a in parser._actions if a.dest == "ledger_command"]
-        for p in [parser] if not nested else list(nested[0].choices.values()):
+        for action, p in [(None, parser)] if not nested else list(nested[0].choices.items()):
             assert any("--plugin" in a.option_strings for a in p._actions), name
-            positionals = [a for a in p._actions if not a.option_strings and a.nargs is None]
-            required = _required(name) if not nested else [f"file{k}" for k in range(len(positionals))]
+            positionals = [a for a in p._actions if not a.option_strings and a.nargs in (None, "+")]
+            required = _required(name) if not nested else [f"file{k}" for k in range(len(positionals))] + {
+                "digest": ["--experiment", "gains", "--out", "d.csv.gz"], "restore": ["--into", "l.sqlite"]}.get(
+                    str(action), [])
             args = p.parse_args([*required, "--plugin", "x.py", "--plugin", "y"])
             assert args.plugin == ["x.py", "y"]
 

@@ -144,10 +144,14 @@ def _limit_file_size(limit_bytes: int):
 
 def test_plan_csv_over_the_file_size_limit_keeps_the_old_file(tmp_path):
     """``ulimit -f``: the write fails (EFBIG, SIGXFSZ ignored), the old routes file stays."""
+    plan = ["plan", "--robots", "36", "--targets", "180", "--iterations", "5", "--no-cache", "--quiet", "--out"]
+    # first without the limit: on a fresh checkout numba writes its cache of the planner's compiled
+    # code then, and under the limit that write (not routes.csv's) would be the one to fail
+    assert run_cli(plan + ["warm.csv"], tmp_path).returncode == 0
+    (tmp_path / "warm.csv").unlink()
     (tmp_path / "routes.csv").write_text("old routes\n")
     before = snapshot(tmp_path)
-    proc = run_cli(["plan", "--robots", "36", "--targets", "180", "--iterations", "5", "--no-cache", "--quiet",
-                    "--out", "routes.csv"], tmp_path, preexec=_limit_file_size(2048))
+    proc = run_cli(plan + ["routes.csv"], tmp_path, preexec=_limit_file_size(2048))
     assert_failed_cleanly(proc, (1, 2), must_say="routes.csv")
     assert_unchanged(before, tmp_path)
 

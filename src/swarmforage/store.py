@@ -565,6 +565,15 @@ class Store:
         now = _utc_now()
         return self._insert(((r, now) for r in runs), plugins)
 
+    def add_finished(self, runs: Iterable[tuple[NewRun, str]]) -> int:
+        """Insert ``(run, finished_at)`` pairs, each with the time (ISO-8601 UTC, ms) it first finished at.
+
+        For runs carried from another ledger (:mod:`swarmforage.experiments.digests`), so that
+        their finishing times, from which a study's duration is read back, stay theirs. One
+        transaction, runs already present ignored; returns rows added.
+        """
+        return self._insert(runs)
+
     def _insert(self, runs: Iterable[tuple[NewRun, str]], plugins: Mapping[str, str] | None = None) -> int:
         if self.readonly:
             raise ConfigError("--store", str(self.path), "was opened read-only")
@@ -782,6 +791,12 @@ class Store:
                        "config_json": cj, "seed": seed, "t_90": t90, "t_end": tend, "censored": cens,
                        "result_json": result_json, "code_version": version, "finished_at": _time_out(fin)}
 
+    def provenance(self, experiment: str) -> dict[str, tuple[str, str]]:
+        """``{run_key: (code_version, finished_at)}`` of the runs of ``experiment`` (finished_at ISO-8601 UTC)."""
+        points = self._point_rows(experiment)
+        return {points[p][4](k, seed): (version, _time_out(fin)) for k, p, seed, version, fin in
+                self._run_rows(points, "run_key, point, seed, code_version, finished_at", experiment)}
+
     def meta(self) -> dict[str, str]:
         return dict(self._con.execute("SELECT key, value FROM meta"))
 
@@ -912,6 +927,10 @@ class _StoreV1(Store):
                           labels=_json_object(self.path, row[2], f"labels_json of run {row[0]}"), rep=row[3],
                           seed=row[4], config_key=row[5], t_90=row[6], t_end=row[7], censored=bool(row[8]),
                           result=result(row) if with_results else None) for row in cur]
+
+    def provenance(self, experiment: str) -> dict[str, tuple[str, str]]:
+        return {k: (v, f) for k, v, f in self._con.execute(
+            "SELECT run_key, code_version, finished_at FROM runs WHERE experiment = ?", (experiment,))}
 
     def run(self, run_key: str) -> StoredRun | None:
         found = self._runs_where("run_key = ?", (run_key,), True)

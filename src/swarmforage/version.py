@@ -56,14 +56,24 @@ def _own_checkout() -> Path | None:
 def code_version() -> str:
     """``"0.1.0"``, or ``"0.1.0+g<commit>"`` (``-dirty`` with uncommitted changes) from the own checkout."""
     root = _own_checkout()
-    if root is None:
-        return __version__
+    return __version__ if root is None else version_of_checkout(root)
+
+
+def version_of_checkout(root: Path) -> str:
+    """The version tag of the git checkout at ``root``, read without writing to it.
+
+    ``git status`` refreshes and rewrites the index (under ``.git/index.lock``) when it can;
+    every worker process of a sweep asks once, so that would take the checkout's lock while
+    its user commits (refused: "index.lock: File exists"), and a process under a file-size
+    limit could leave the lock behind. ``--no-optional-locks`` reads only.
+    """
     try:
         commit = subprocess.run(["git", "-C", str(root), "rev-parse", "--short=10", "HEAD"],
                                 capture_output=True, text=True, timeout=5)
         if commit.returncode != 0:
             return __version__
-        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+        dirty = subprocess.run(["git", "--no-optional-locks", "-C", str(root), "status", "--porcelain",
+                                "--untracked-files=no"],
                                capture_output=True, text=True, timeout=5)
     except (OSError, subprocess.SubprocessError):
         return __version__

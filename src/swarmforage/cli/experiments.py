@@ -322,6 +322,49 @@ def _cmd_ledger_convert(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_ledger_digest(args: argparse.Namespace) -> int:
+    from ..experiments.digests import write_digest
+    from ..store import open_store
+    from .common import refuse_overwriting_inputs
+
+    refuse_overwriting_inputs({"--out": args.out}, {"LEDGER": args.ledger,
+                                                    **{f"--after {a}": a for a in args.after}})
+    options = _options(argparse.Namespace(**{**vars(args), "name": args.experiment}))
+    with open_store(args.ledger, readonly=True) as store:
+        n = write_digest(store, args.experiment, args.out, options, after=args.after)
+    size = Path(args.out).stat().st_size
+    print(f"wrote the digest of {n} runs of {args.experiment} to {args.out} ({size / 1e3:.0f} kB, "
+          f"{size / n:.1f} bytes a run)", file=sys.stderr)
+    return 0
+
+
+def _cmd_ledger_restore(args: argparse.Namespace) -> int:
+    from ..experiments.digests import restore_digests
+    from ..progress import advance, bar
+    from ..store import open_store
+
+    shown = None
+
+    def progress(done: int, total: int) -> None:
+        nonlocal shown
+        if shown is None:
+            shown = bar(total, "ledger restore", unit="runs")
+        advance(shown, done)
+        if done == total:
+            shown.close()
+            shown = None
+
+    try:
+        with open_store(args.into) as store:
+            report = restore_digests(args.digests, store, progress=progress)
+    finally:
+        if shown is not None:
+            shown.close()
+    print(f"restored {report.added} runs into {args.into} from {len(args.digests)} digest(s); "
+          f"{report.present} were there already (and agree)", file=sys.stderr)
+    return 0
+
+
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from ..experiments.registry import names
     from ..experiments.reproduce import reproduce
@@ -414,7 +457,7 @@ def register(subparsers) -> None:
                    help="runs (one row each, default) or the per-step data collected with --collect")
     p.set_defaults(handler=_cmd_export)
 
-    p = subparsers.add_parser("ledger", help="ledger maintenance: convert, check, recover")
+    p = subparsers.add_parser("ledger", help="ledger maintenance: convert, check, recover, digest, restore")
     sub = p.add_subparsers(dest="ledger_command", metavar="ACTION")
     sub.required = True
     c = sub.add_parser("convert", help="copy a ledger (schema 1 or 2) into a new schema-2 file, checking every row",
@@ -436,6 +479,27 @@ def register(subparsers) -> None:
     c.add_argument("old", metavar="OLD")
     c.add_argument("new", metavar="NEW")
     c.set_defaults(handler=_cmd_ledger_recover)
+    c = sub.add_parser("digest", help="write the times of an experiment's stored runs to a small file (docs/reproduction.md)",
+                       description="Writes, of every run of LEDGER in the grid of --experiment and the grid options, "
+                                   "what its table reads (t_90, t_end, censored, with labels, repetition, version and "
+                                   "finishing time) as gzip'd CSV, a few bytes a run: a long study's progress to "
+                                   "commit, restored on another machine with 'swarmforage ledger restore'.")
+    c.add_argument("ledger", metavar="LEDGER")
+    c.add_argument("--experiment", required=True, metavar="NAME",
+                   help="gains, queue, foraging, robustness or vision-foraging (experiments whose tables read only times)")
+    c.add_argument("--out", required=True, metavar="FILE.csv.gz")
+    c.add_argument("--after", nargs="+", default=[], metavar="DIGEST",
+                   help="earlier digests of the same experiment and options: their runs are left out")
+    _grid_options(c, selection=True)
+    c.set_defaults(handler=_cmd_ledger_digest)
+    c = sub.add_parser("restore", help="add the runs of run digests to a ledger, checked against the current grid",
+                       description="Adds each run of the DIGEST files that --into lacks, rebuilding its configuration, "
+                                   "seed and run key from the current grid; a row made with another configuration, or "
+                                   "one that disagrees with a run the ledger holds, stops the restore of that digest "
+                                   "before anything of it is written.")
+    c.add_argument("digests", nargs="+", metavar="DIGEST")
+    c.add_argument("--into", required=True, metavar="LEDGER", help="ledger to add the runs to (created if missing)")
+    c.set_defaults(handler=_cmd_ledger_restore)
 
     p = subparsers.add_parser("reproduce", help="run every experiment, write figures, tables and a report")
     p.add_argument("--out", required=True, help="output folder")
