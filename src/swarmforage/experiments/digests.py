@@ -244,8 +244,16 @@ def _lean_result(spec: RunSpec, row: DigestRow, source: str) -> str:
                            "seed": spec.seed, "t_90": row.t_90, "t_end": row.t_end, "version": row.code_version})
 
 
-def _checked_runs(digest: Digest, store: Store) -> tuple[list[tuple[NewRun, str]], int]:
-    """The new runs of ``digest`` (with their finishing times) and how many the ledger already holds.
+def _new_run(spec: RunSpec, row: DigestRow, source: str) -> tuple[NewRun, str]:
+    """The ledger row of a restored run, with the time it first finished at."""
+    return (NewRun(run_key=spec.run_key, experiment=spec.experiment, labels_json=spec.labels_json, rep=spec.rep,
+                   config_key=spec.config_key, config_json=spec.config_json, seed=spec.seed, t_90=row.t_90,
+                   t_end=row.t_end, censored=row.censored, result_json=_lean_result(spec, row, source),
+                   code_version=row.code_version), row.finished_at)
+
+
+def _checked_runs(digest: Digest, store: Store) -> tuple[list[tuple[RunSpec, DigestRow]], int]:
+    """The new runs of ``digest`` (their grid runs and rows) and how many the ledger already holds.
 
     Raises before anything is written when a row is not a point of the current grid, was made
     with another configuration, repeats, or disagrees with the run the ledger holds.
@@ -272,11 +280,7 @@ def _checked_runs(digest: Digest, store: Store) -> tuple[list[tuple[NewRun, str]
     for key, (n, spec, row) in chosen.items():
         old = held.get(key)
         if old is None:
-            out.append((NewRun(run_key=key, experiment=spec.experiment, labels_json=spec.labels_json, rep=spec.rep,
-                               config_key=spec.config_key, config_json=spec.config_json, seed=spec.seed,
-                               t_90=row.t_90, t_end=row.t_end, censored=row.censored,
-                               result_json=_lean_result(spec, row, digest.path.name), code_version=row.code_version),
-                        row.finished_at))
+            out.append((spec, row))
         elif (old.t_90, old.t_end, old.censored) != (row.t_90, row.t_end, row.censored):
             raise ConfigError(f"{digest.path} line {n}", f"t_90={row.t_90} t_end={row.t_end} censored={row.censored}",
                               f"disagrees with the ledger's run ({old.t_90}, {old.t_end}, {old.censored}) of "
@@ -293,12 +297,13 @@ def restore_digests(paths: Iterable[str | Path], store: Store,
     """
     added = present = 0
     for path in paths:
-        runs, held = _checked_runs(read_digest(path), store)
+        digest = read_digest(path)
+        runs, held = _checked_runs(digest, store)
         present += held
         if runs and progress is not None:
             progress(0, len(runs))
-        for i in range(0, len(runs), _BATCH):
-            added += store.add_finished(runs[i:i + _BATCH])
+        for i in range(0, len(runs), _BATCH):  # each batch's results made as it is written (they hold the config)
+            added += store.add_finished([_new_run(spec, row, digest.path.name) for spec, row in runs[i:i + _BATCH]])
             if progress is not None:
                 progress(min(i + _BATCH, len(runs)), len(runs))
     return RestoreReport(added, present)
