@@ -6,9 +6,11 @@ Progress goes to stderr (runs done/total, runs per second, ETA); tables to stdou
 from __future__ import annotations
 
 import argparse
+import contextlib
 import functools
 import sys
 from pathlib import Path
+from typing import Callable, Iterator
 
 from ..config import ConfigError
 from ..progress import SweepBar
@@ -255,6 +257,30 @@ def _check_export_selection(store, args: argparse.Namespace) -> None:
         raise ConfigError("--store", args.store, "holds no runs to export")
 
 
+@contextlib.contextmanager
+def _runs_bar(what: str, per_part: bool = False) -> Iterator[Callable[[int, int], None]]:
+    """A ``progress(done, total)`` callback drawing a bar of runs named ``what``, closed on the way out
+    (``per_part``: a new bar for each part whose ``done`` starts again at 0, e.g. each digest restored)."""
+    from ..progress import advance, bar
+
+    shown = None
+
+    def progress(done: int, total: int) -> None:
+        nonlocal shown
+        if shown is None:
+            shown = bar(total, what, unit="runs")
+        advance(shown, done)
+        if per_part and done == total:
+            shown.close()
+            shown = None
+
+    try:
+        yield progress
+    finally:
+        if shown is not None:
+            shown.close()
+
+
 def _cmd_ledger_check(args: argparse.Namespace) -> int:
     from ..store import check_ledger
 
@@ -274,22 +300,10 @@ def _cmd_ledger_check(args: argparse.Namespace) -> int:
 
 
 def _cmd_ledger_recover(args: argparse.Namespace) -> int:
-    from ..progress import advance, bar
     from ..store import check_ledger, recover_ledger
 
-    shown = None
-
-    def progress(done: int, total: int) -> None:
-        nonlocal shown
-        if shown is None:
-            shown = bar(total, "ledger recover", unit="runs")
-        advance(shown, done)
-
-    try:
+    with _runs_bar("ledger recover") as progress:
         copied, report = recover_ledger(args.old, args.new, progress=progress)
-    finally:
-        if shown is not None:
-            shown.close()
     after = check_ledger(args.new)
     if not after.ok:  # pragma: no cover - a copy of intact runs is intact
         raise ConfigError("NEW", args.new, f"did not check intact after the copy: {after.problems[0]}")
@@ -300,22 +314,10 @@ def _cmd_ledger_recover(args: argparse.Namespace) -> int:
 
 
 def _cmd_ledger_convert(args: argparse.Namespace) -> int:
-    from ..progress import advance, bar
     from ..store import convert_ledger
 
-    shown = None
-
-    def progress(done: int, total: int) -> None:
-        nonlocal shown
-        if shown is None:
-            shown = bar(total, "ledger convert", unit="runs")
-        advance(shown, done)
-
-    try:
+    with _runs_bar("ledger convert") as progress:
         n = convert_ledger(args.old, args.new, progress=progress)
-    finally:
-        if shown is not None:
-            shown.close()
     old, new = Path(args.old).stat().st_size, Path(args.new).stat().st_size
     print(f"converted {n} runs: {args.old} ({old / 1e6:.1f} MB) -> {args.new} ({new / 1e6:.1f} MB), every row "
           "checked identical", file=sys.stderr)
@@ -340,26 +342,10 @@ def _cmd_ledger_digest(args: argparse.Namespace) -> int:
 
 def _cmd_ledger_restore(args: argparse.Namespace) -> int:
     from ..experiments.digests import restore_digests
-    from ..progress import advance, bar
     from ..store import open_store
 
-    shown = None
-
-    def progress(done: int, total: int) -> None:
-        nonlocal shown
-        if shown is None:
-            shown = bar(total, "ledger restore", unit="runs")
-        advance(shown, done)
-        if done == total:
-            shown.close()
-            shown = None
-
-    try:
-        with open_store(args.into) as store:
-            report = restore_digests(args.digests, store, progress=progress)
-    finally:
-        if shown is not None:
-            shown.close()
+    with _runs_bar("ledger restore", per_part=True) as progress, open_store(args.into) as store:
+        report = restore_digests(args.digests, store, progress=progress)
     print(f"restored {report.added} runs into {args.into} from {len(args.digests)} digest(s); "
           f"{report.present} were there already (and agree)", file=sys.stderr)
     return 0
