@@ -4,7 +4,7 @@ A full-size study runs for hours across sittings, and its ledger (about 1.3 KB a
 run's whole result) lives on one machine: a fresh machine starts it again from nothing. A
 *digest* keeps, of every stored run of one experiment's grid, exactly what that experiment's
 table reads -- ``t_90``, ``t_end``, ``censored`` -- with the run's grid labels, repetition, code
-version and finishing time, in gzip'd CSV of about 6 bytes a run (measured: see
+version and finishing time, in gzip'd CSV of about 10 bytes a run (measured: see
 docs/reproduction.md). A sitting's progress can so be committed, and the next machine carries
 on from it::
 
