@@ -9,7 +9,9 @@
 #                                         file per experiment and profile (…-N.csv.gz), to commit
 #
 # A sitting: `tools/full_study.sh run /work/study/study.sqlite` in the background, and before the
-# sitting ends: stop it, `tools/full_study.sh digest /work/study/study.sqlite`, commit the new files.
+# sitting ends: stop it (`pkill -f tools/full_study.sh; pkill -TERM -f "swarmforage experiment"`:
+# a background job ignores Ctrl-C's SIGINT, and SIGTERM stops a sweep as cleanly, its finished
+# runs stored), `tools/full_study.sh digest /work/study/study.sqlite`, commit the new files.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ACTION=${1:?"usage: tools/full_study.sh run|digest [LEDGER]"}
